@@ -1,0 +1,27 @@
+# Two commands do everything on a fresh machine (Python 3.11, pip, make):
+#   make run    the main job: controller + body as two processes over Zenoh on loopback
+#   make test   the test suite
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: run test bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[sim,plot,test]'
+	touch $(STAMP)
+
+run: $(STAMP)
+	$(BIN)/python -m simhost run --out results/run
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+bench: $(STAMP)
+	$(BIN)/python -m controller.bench --json results/controller_bench.json
+
+clean:
+	rm -rf $(VENV) results .pytest_cache

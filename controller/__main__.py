@@ -1,0 +1,59 @@
+"""`python -m controller`: run the controller process (see `--help`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import signal
+import sys
+import threading
+
+from controller.node import ControllerNode, NodeSettings
+from controller.settings import AgentSettings
+from protocol.transport import ZenohSettings
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="python -m controller", description=__doc__)
+    p.add_argument("--robot", default="robot0", help="robot id; keys live under mbcx/<robot>/")
+    p.add_argument("--timing", choices=("lockstep", "realtime"), default="lockstep")
+    p.add_argument("--rate", type=float, default=30.0, help="[Hz] real time: most frames answered per second")
+    p.add_argument("--listen", action="append", default=None,
+                   help="Zenoh endpoint to listen on (repeatable); default tcp/127.0.0.1:7447")
+    p.add_argument("--connect", action="append", default=[], help="Zenoh endpoint to connect to (repeatable)")
+    p.add_argument("--zenoh-config", default=None, help="a json5 Zenoh config file (deployments; see deploy/)")
+    p.add_argument("--allow-remote", action="store_true", help="accept non-loopback endpoints (deployments)")
+    p.add_argument("--memory", default=None, help="memory file: saved after each trial, loaded on resume")
+    p.add_argument("--agent", default="{}", help='default agent settings as JSON, e.g. \'{"variant": "A2"}\'')
+    p.add_argument("--no-telemetry", action="store_true")
+    p.add_argument("--log-level", default="INFO")
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
+                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    try:
+        zenoh_settings = ZenohSettings(
+            listen=tuple(args.listen) if args.listen is not None else ("tcp/127.0.0.1:7447",),
+            connect=tuple(args.connect), config_file=args.zenoh_config, allow_remote=args.allow_remote,
+        )
+        settings = NodeSettings(
+            robot=args.robot, timing=args.timing, rate_hz=args.rate, zenoh=zenoh_settings,
+            memory_path=args.memory, agent=AgentSettings.from_mapping(json.loads(args.agent)),
+            telemetry=not args.no_telemetry,
+        )
+    except (ValueError, json.JSONDecodeError) as exc:
+        print(f"controller: bad setting: {exc}", file=sys.stderr)
+        return 2
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    ControllerNode(settings).run(stop)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,361 @@
+"""The controller process: Zenoh wiring around the `Agent` (DESIGN.md "Processes", "Timing modes").
+
+Zenoh callbacks only enqueue (ZENOH_NOTES.md: never block or call Zenoh in a callback); one loop
+thread owns the agent, decodes, steps, publishes and answers control queries, in arrival order.
+
+- Lockstep: every frame is answered, in order. A frame that arrives again with the seq just
+  answered (the body resent it) gets the cached command again; the agent is never stepped twice.
+- Real time: the newest frame wins. The loop answers a frame as soon as it arrives, at most once
+  per period of `rate_hz`; frames that arrived meanwhile are replaced and counted; a step longer
+  than the period counts as an overrun. Publishing never blocks (congestion control DROP).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import queue
+import threading
+import time
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+import numpy as np
+import zenoh
+
+from controller.agent import Agent, Observation
+from controller.rejects import RejectCounter
+from controller.settings import AgentSettings
+from protocol.codec import decode, encode
+from protocol.errors import ProtocolError
+from protocol.keys import Keys
+from protocol.messages import (
+    CHANNELS,
+    Ack,
+    Command,
+    Consolidation,
+    EpisodeStart,
+    Frame,
+    Telemetry,
+    TrialEnd,
+    TrialStart,
+)
+from protocol.transport import PeerPresence, ZenohSettings, declare_alive, open_session
+
+Timing = Literal["lockstep", "realtime"]
+
+
+@dataclass(frozen=True)
+class NodeSettings:
+    """How the controller process runs."""
+
+    robot: str = "robot0"  # namespace mbcx/<robot>
+    timing: Timing = "lockstep"
+    rate_hz: float = 30.0  # [Hz] real time: the most frames answered per second
+    zenoh: ZenohSettings = field(default_factory=lambda: ZenohSettings(listen=("tcp/127.0.0.1:7447",)))
+    memory_path: str | None = None  # memory file: saved after every trial, loaded for `resume`
+    agent: AgentSettings = field(default_factory=AgentSettings)  # defaults; EpisodeStart.agent overrides
+    telemetry: bool = True  # publish per-step Telemetry
+    wait_report_s: float = 5.0  # [s] how often to say what it waits for
+
+    def __post_init__(self) -> None:
+        if self.timing not in ("lockstep", "realtime"):
+            raise ValueError(f"timing: expected 'lockstep' or 'realtime', got {self.timing!r}")
+        if not 0 < self.rate_hz <= 1000:
+            raise ValueError(f"rate_hz: expected 0 < rate_hz <= 1000, got {self.rate_hz}")
+        Keys(self.robot)  # validates the id
+
+
+@dataclass
+class NodeStats:
+    """Counters of one run, reported at exit and in telemetry."""
+
+    frames_answered: int = 0
+    frames_resent: int = 0  # lockstep: duplicates answered from the cache
+    frames_replaced: int = 0  # real time: frames superseded before being answered
+    frames_idle: int = 0  # frames outside a trial (before TrialStart / after TrialEnd)
+    overruns: int = 0
+    control_calls: int = 0
+    body_vanished: int = 0
+
+
+@dataclass
+class _Episode:
+    episode_id: str
+    motor: str
+    max_frames: int
+    trial: int = 0  # 0: between trials
+    last_seq: int | None = None
+    last_command: bytes = b""
+
+
+class ControllerNode:
+    """One controller process. `run()` blocks until `stop` is set."""
+
+    def __init__(self, settings: NodeSettings, log: logging.Logger | None = None) -> None:
+        self.settings = settings
+        self.keys = Keys(settings.robot)
+        self.log = log or logging.getLogger(f"controller[{settings.robot}]")
+        self.rejects = RejectCounter(self.log)
+        self.stats = NodeStats()
+        self.agent: Agent | None = None
+        self.agent_settings: AgentSettings | None = None
+        self.episode: _Episode | None = None
+        self._events: queue.SimpleQueue = queue.SimpleQueue()
+        self._last_answer_at = -1e9  # [s] monotonic time of the last real-time answer
+
+    # --- Zenoh callbacks: enqueue only ---------------------------------------------------------
+
+    def _on_frame(self, sample: zenoh.Sample) -> None:
+        self._events.put(("frame", sample.payload.to_bytes(), time.perf_counter_ns()))
+
+    def _on_query(self, query: zenoh.Query) -> None:
+        self._events.put(("query", query, time.perf_counter_ns()))
+
+    # --- the loop ------------------------------------------------------------------------------
+
+    def run(self, stop: threading.Event) -> NodeStats:
+        s = self.settings
+        with open_session(s.zenoh) as session:
+            self._cmd_pub = session.declare_publisher(
+                self.keys.cmd, congestion_control=zenoh.CongestionControl.DROP, express=True
+            )
+            self._tel_pub = session.declare_publisher(
+                self.keys.telemetry, congestion_control=zenoh.CongestionControl.DROP
+            )
+            subscriber = session.declare_subscriber(self.keys.frame, self._on_frame)
+            queryable = session.declare_queryable(self.keys.control, self._on_query)
+            token = declare_alive(session, self.keys.alive_controller)
+            body = PeerPresence(self.keys.alive_body).attach(session)
+            self.log.info(
+                "started: %s timing, namespace %s, listen %s, connect %s",
+                s.timing, self.keys.namespace, list(s.zenoh.listen), list(s.zenoh.connect),
+            )
+            try:
+                self._loop(stop, body)
+            finally:
+                body.close()
+                token.undeclare()
+                queryable.undeclare()
+                subscriber.undeclare()
+        self.log.info("stopped: %s; rejected %s", self.stats, self.rejects.as_dict() or "none")
+        return self.stats
+
+    def _loop(self, stop: threading.Event, body: PeerPresence) -> None:
+        period = 1.0 / self.settings.rate_hz
+        realtime = self.settings.timing == "realtime"
+        seen_body = (False, 0, 0)
+        next_wait_report = time.monotonic()
+        pending_frame: tuple[bytes, int] | None = None
+        while not stop.is_set():
+            seen_body, next_wait_report = self._watch_body(body, seen_body, next_wait_report)
+            timeout = 0.1
+            if realtime and pending_frame is not None:
+                timeout = max(0.0, self._last_answer_at + period - time.monotonic())
+            try:
+                kind, payload, arrived_ns = self._events.get(timeout=timeout)
+            except queue.Empty:
+                kind = None
+            if kind == "query":
+                self._answer_query(payload)
+            elif kind == "frame":
+                if not realtime:
+                    self._handle_frame(payload, arrived_ns)
+                    continue
+                if pending_frame is not None:
+                    self.stats.frames_replaced += 1
+                pending_frame = (payload, arrived_ns)
+            if realtime and pending_frame is not None:
+                # Take everything already queued first, so the newest frame is the one answered.
+                while True:
+                    try:
+                        kind, payload, arrived_ns = self._events.get_nowait()
+                    except queue.Empty:
+                        break
+                    if kind == "query":
+                        self._answer_query(payload)
+                    else:
+                        self.stats.frames_replaced += 1
+                        pending_frame = (payload, arrived_ns)
+                if time.monotonic() >= self._last_answer_at + period:
+                    self._last_answer_at = time.monotonic()
+                    self._handle_frame(*pending_frame)
+                    pending_frame = None
+                    if time.monotonic() - self._last_answer_at > period:
+                        self.stats.overruns += 1
+
+    def _watch_body(
+        self, body: PeerPresence, seen: tuple[bool, int, int], next_report: float
+    ) -> tuple[tuple[bool, int, int], float]:
+        now = body.snapshot()
+        present, appeared, vanished = now
+        if vanished > seen[2]:
+            self.stats.body_vanished += vanished - seen[2]
+            self.log.warning(
+                "the body vanished (no liveliness token on %s); waiting for it, memory intact", body.key
+            )
+        if appeared > seen[1] and present:
+            self.log.info("the body is present on %s", body.key)
+        if not present and time.monotonic() >= next_report:
+            self.log.info(
+                "waiting for the body: no liveliness token on %s yet (this controller listens on %s,"
+                " connects to %s)",
+                body.key, list(self.settings.zenoh.listen) or "nothing", list(self.settings.zenoh.connect) or "nothing",
+            )
+            next_report = time.monotonic() + self.settings.wait_report_s
+        return now, next_report
+
+    # --- frames --------------------------------------------------------------------------------
+
+    def _handle_frame(self, payload: bytes, arrived_ns: int) -> None:
+        try:
+            frame = decode(payload, Frame)
+        except ProtocolError as exc:
+            self.rejects.reject("frame", exc.field, str(exc))
+            return
+        episode = self.episode
+        if episode is None or episode.trial == 0 or self.agent is None:
+            self.stats.frames_idle += 1
+            return
+        if episode.last_seq is not None:
+            if frame.seq == episode.last_seq:
+                if self.settings.timing == "lockstep":
+                    self._cmd_pub.put(episode.last_command)  # resent frame: same answer, no step
+                    self.stats.frames_resent += 1
+                return
+            if frame.seq < episode.last_seq:
+                self.rejects.reject("frame", "seq", f"seq {frame.seq} after {episode.last_seq} in one trial")
+                return
+        image = np.frombuffer(frame.image, dtype=np.uint8)
+        channels = CHANNELS[frame.encoding]
+        image = image.reshape(frame.h, frame.w, channels) if channels > 1 else image.reshape(frame.h, frame.w)
+        observation = Observation(
+            image=image,
+            x=frame.x,
+            y=frame.y,
+            heading=frame.heading,
+            collision_hit=frame.collision.hit,
+            collision_direction=frame.collision.direction,
+        )
+        step_start = time.perf_counter_ns()
+        out = self.agent.step(observation)
+        step_us = (time.perf_counter_ns() - step_start) // 1000
+        if episode.motor == "discrete":
+            command = Command(seq=frame.seq, mode="discrete", action=out.action)
+        else:
+            command = Command(
+                seq=frame.seq, mode="velocity", linear=float(out.linear), angular=float(out.angular),
+                action="stop" if out.action == "stop" else None,
+            )
+        compute_us = (time.perf_counter_ns() - arrived_ns) // 1000
+        encoded = encode(replace(command, compute_us=int(compute_us)))
+        self._cmd_pub.put(encoded)
+        episode.last_seq = frame.seq
+        episode.last_command = encoded
+        self.stats.frames_answered += 1
+        if self.settings.telemetry:
+            self._tel_pub.put(
+                encode(
+                    Telemetry(
+                        seq=frame.seq, step_us=int(step_us),
+                        z_left=float(np.clip(out.z_left, 0.0, 1.0)), z_right=float(np.clip(out.z_right, 0.0, 1.0)),
+                        phi=float(np.clip(out.phi, -np.pi, np.pi)), mode=out.mode,
+                        frames_replaced=self.stats.frames_replaced, overruns=self.stats.overruns,
+                        rejected=self.rejects.total,
+                    )
+                )
+            )
+
+    # --- control -------------------------------------------------------------------------------
+
+    def _answer_query(self, query: zenoh.Query) -> None:
+        self.stats.control_calls += 1
+        with query:  # finalises the query whatever happens (ZENOH_NOTES.md)
+            raw = query.payload.to_bytes() if query.payload is not None else b""
+            try:
+                request = decode(raw, (EpisodeStart, TrialStart, TrialEnd))
+            except ProtocolError as exc:
+                self.rejects.reject("control", exc.field, str(exc))
+                query.reply_err(f"protocol error: {exc}".encode())
+                return
+            try:
+                ack = self._control(request)
+            except Exception as exc:  # a fault of ours must not leave the body waiting or kill the loop
+                self.log.exception("internal error answering %s", type(request).__name__)
+                self.rejects.reject("control", "internal", repr(exc))
+                query.reply_err(f"controller internal error: {exc!r}".encode())
+                return
+            query.reply(self.keys.control, encode(ack))
+
+    def _control(self, request: EpisodeStart | TrialStart | TrialEnd) -> Ack:
+        if isinstance(request, EpisodeStart):
+            return self._episode_start(request)
+        episode = self.episode
+        name = "trial_start" if isinstance(request, TrialStart) else "trial_end"
+        if episode is None or episode.episode_id != request.episode_id or self.agent is None:
+            current = episode.episode_id if episode else "none"
+            return Ack(request=name, ok=False, episode_id=request.episode_id, trial=request.trial,
+                       error=f"episode_id: no episode {request.episode_id!r} here (current: {current})")
+        if isinstance(request, TrialStart):
+            self.agent.start_trial(request.trial)
+            episode.trial, episode.last_seq, episode.last_command = request.trial, None, b""
+            self.log.info("episode %s trial %d started", request.episode_id, request.trial)
+            return Ack(request=name, ok=True, episode_id=request.episode_id, trial=request.trial)
+        if episode.trial != request.trial:
+            return Ack(request=name, ok=False, episode_id=request.episode_id, trial=request.trial,
+                       error=f"trial: trial {request.trial} is not running (current: {episode.trial})")
+        return self._trial_end(request)
+
+    def _episode_start(self, request: EpisodeStart) -> Ack:
+        try:
+            merged = {**self.settings.agent.to_mapping(), **(request.agent or {})}
+            agent_settings = AgentSettings.from_mapping(merged)
+        except ValueError as exc:
+            return Ack(request="episode_start", ok=False, episode_id=request.episode_id, error=f"agent: {exc}")
+        if self.agent is None or agent_settings != self.agent_settings:
+            self.agent = Agent(agent_settings)  # a new arena only when the settings change
+            self.agent_settings = agent_settings
+        self.agent.start_episode(request.goal, request.success_radius, request.motor)
+        resumed = ""
+        if request.resume and self.settings.memory_path and os.path.exists(self.settings.memory_path):
+            try:
+                self.agent.load_memory(self.settings.memory_path)
+                resumed = f", memory resumed from {self.settings.memory_path}"
+            except (OSError, ValueError) as exc:
+                return Ack(request="episode_start", ok=False, episode_id=request.episode_id,
+                           error=f"memory: cannot resume from {self.settings.memory_path}: {exc}")
+        self.episode = _Episode(request.episode_id, request.motor, request.max_frames)
+        self.log.info(
+            "episode %s: goal (%.2f, %.2f), %s motor, variant %s%s",
+            request.episode_id, *request.goal, request.motor, agent_settings.variant, resumed,
+        )
+        return Ack(request="episode_start", ok=True, episode_id=request.episode_id)
+
+    def _trial_end(self, request: TrialEnd) -> Ack:
+        assert self.agent is not None and self.episode is not None
+        report = self.agent.end_trial(
+            success=request.outcome == "success", path_length=request.path_length, spl=request.spl
+        )
+        self.episode.trial = 0
+        error = ""
+        if self.settings.memory_path:
+            try:
+                self.agent.save_memory(self.settings.memory_path)
+            except OSError as exc:
+                error = f"memory: not saved to {self.settings.memory_path}: {exc}"
+                self.log.error("%s (the previous file is intact)", error)
+        consolidation = Consolidation(
+            consolidated=bool(report.consolidated),
+            ltm_changed=bool(report.ltm_changed),
+            learning_finished=bool(report.learning_finished),
+            views_learned_left=int(report.views_learned_left),
+            views_learned_right=int(report.views_learned_right),
+            memory_checksum=self.agent.memory_checksum(),
+        )
+        self.log.info(
+            "episode %s trial %d ended (%s, %d frames, %d collisions): consolidated=%s ltm_changed=%s",
+            request.episode_id, request.trial, request.outcome, request.frames, request.collisions,
+            consolidation.consolidated, consolidation.ltm_changed,
+        )
+        return Ack(request="trial_end", ok=not error, episode_id=request.episode_id, trial=request.trial,
+                   error=error, consolidation=consolidation)

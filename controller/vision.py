@@ -1,0 +1,109 @@
+"""Visual preprocessing, pathway III (MODEL.md "Vision"; paper §Visual Preprocessing).
+
+frame (H, W, 3) RGB uint8 or (H, W) mono uint8
+  → grey (ITU-R 601 luma, [0, 1])
+  → difference of Gaussians on the full frame: D = G(σ_centre) ∗ I − G(σ_surround) ∗ I
+  → local contrast energy D² (both edge polarities)
+  → downsample to image_side × image_side by area averaging (cv2.INTER_AREA)
+  → per-frame contrast normalisation: divide by the frame's maximum
+  → flatten → x ∈ [0, 1]^N_PN, float32 (N_PN = 1089)
+
+Choices and why:
+
+- DoG on the full frame, then resize: the paper's order (greyscale, DoG, downsample) and
+  the published code's. σ is therefore in pixels of the input frame; for a 64×64 camera
+  the 1 px / 2 px DoG picks edges a little finer than the 33×33 grid, and area averaging
+  pools them.
+- Rectify before pooling: averaging the signed DoG over a 2×2 block would cancel its
+  positive and negative lobes; pooled energy does not.
+- Why D² and not the affine map 0.5 + 0.5·D/max|D|: the affine map puts every flat region
+  at 0.5, and then the KC activation M x is dominated by how many PNs a KC happens to have
+  (Poisson around 10), not by the view: different views win with nearly the same KCs
+  (measured: 55-70 % shared winners between unrelated frames). With energy, flat regions
+  are 0 and the activation follows where the edges are. Squaring (rather than |D|) makes
+  x sparser, which matters for textured frames: unrelated white-noise frames share ~13 %
+  of winners with D², ~36 % with |D|; unrelated structured views share 2-7 %, while a
+  1 px shift of the same view keeps ~50-60 %. ``tests/controller/test_vision.py`` holds
+  it to distinct codes for distinct views and identical codes for the same view.
+- Normalising by the frame maximum makes x independent of illumination gain; a frame with
+  no contrast at all (maximum below 1e-12) gives x = 0 everywhere.
+
+Buffers are allocated when a new frame size is first seen and reused afterwards; the
+returned array is a view into one of them and is overwritten by the next call.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from controller.settings import AgentSettings
+
+_FLAT_EPS = 1e-12  # [grey level², 1 = white] below this peak energy the frame has no contrast
+
+
+class Vision:
+    """Callable frame → PN vector (MODEL.md "Vision"), with preallocated buffers."""
+
+    def __init__(self, settings: AgentSettings) -> None:
+        self._side = settings.image_side
+        self._sigma_c = float(settings.dog_sigma_centre)
+        self._sigma_s = float(settings.dog_sigma_surround)
+        self._small = np.zeros((self._side, self._side), np.float32)
+        self._out = self._small.reshape(-1)  # view: the returned PN vector
+        self._shape: tuple[int, ...] = ()
+        self._alloc((1, 1, 3))
+
+    def _alloc(self, shape: tuple[int, ...]) -> None:
+        """(Re)allocate the full-frame buffers for a new input size."""
+        h, w = shape[0], shape[1]
+        self._shape = shape
+        self._rgb = np.zeros((h, w, 3), np.float32)
+        self._grey = np.zeros((h, w), np.float32)
+        self._centre = np.zeros((h, w), np.float32)
+        self._surround = np.zeros((h, w), np.float32)
+
+    def nbytes(self) -> int:
+        """Bytes held in buffers (for the arena report)."""
+        return sum(
+            a.nbytes for a in (self._rgb, self._grey, self._centre, self._surround, self._small)
+        )
+
+    def __call__(self, image: np.ndarray) -> np.ndarray:
+        """Return x_t, shape (N_PN,), float32 in [0, 1] (a view, overwritten next call).
+
+        Parameters
+        ----------
+        image : (H, W, 3) uint8 RGB or (H, W) uint8 mono, any H, W ≥ 1.
+        """
+        if image.dtype != np.uint8 or image.ndim not in (2, 3) or (
+            image.ndim == 3 and image.shape[2] != 3
+        ):
+            raise ValueError(
+                f"image: expected uint8 (H, W, 3) or (H, W), got {image.dtype} {image.shape}"
+            )
+        if image.shape[:2] != self._shape[:2]:
+            self._alloc(image.shape)
+        grey = self._grey
+        if image.ndim == 3:
+            np.copyto(self._rgb, image, casting="unsafe")
+            cv2.cvtColor(self._rgb, cv2.COLOR_RGB2GRAY, dst=grey)
+        else:
+            np.copyto(grey, image, casting="unsafe")
+        np.multiply(grey, np.float32(1.0 / 255.0), out=grey)
+        # Difference of Gaussians, centre minus surround, reflected borders.
+        cv2.GaussianBlur(grey, (0, 0), self._sigma_c, dst=self._centre,
+                         borderType=cv2.BORDER_REFLECT)
+        cv2.GaussianBlur(grey, (0, 0), self._sigma_s, dst=self._surround,
+                         borderType=cv2.BORDER_REFLECT)
+        dog = self._centre
+        np.subtract(self._centre, self._surround, out=dog)
+        np.square(dog, out=dog)
+        cv2.resize(dog, (self._side, self._side), dst=self._small,
+                   interpolation=cv2.INTER_AREA)
+        peak = float(self._small.max())
+        if peak < _FLAT_EPS:
+            self._small.fill(0.0)
+        else:
+            np.divide(self._small, np.float32(peak), out=self._small)  # max is exactly 1
+        return self._out

@@ -1,0 +1,159 @@
+"""Zenoh session set-up and liveliness: the only module of `protocol` that imports Zenoh.
+
+Defaults are embedded and loopback-only: peer mode, multicast scouting off, gossip off, endpoints
+on 127.0.0.1 (or unix sockets). A deployment that must reach a LAN passes `allow_remote=True` or
+loads one of the configs in `deploy/` (ZENOH_NOTES.md: unknown keys raise, null-default keys are
+inserted whole).
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import json
+import socket
+import threading
+import time
+from dataclasses import dataclass, field
+
+import zenoh
+
+LOOPBACK_HOSTS = ("localhost",)
+
+
+@dataclass(frozen=True)
+class ZenohSettings:
+    """How one process joins the Zenoh network."""
+
+    mode: str = "peer"  # "peer" | "client"
+    listen: tuple[str, ...] = ()  # endpoints, e.g. "tcp/127.0.0.1:7447", "unixsock-stream//tmp/x.sock"
+    connect: tuple[str, ...] = ()
+    lease_ms: int = 1000  # [ms] how soon a hung (not killed) peer is declared gone
+    shared_memory: bool = True  # zero-copy between processes on one machine
+    allow_remote: bool = False  # accept non-loopback endpoints (deployments only)
+    config_file: str | None = None  # a json5 Zenoh config; the fields above then only add endpoints
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("peer", "client"):
+            raise ValueError(f"mode: expected 'peer' or 'client', got {self.mode!r}")
+        if self.lease_ms < 100:
+            raise ValueError(f"lease_ms: expected >= 100, got {self.lease_ms}")
+        for endpoint in (*self.listen, *self.connect):
+            check_endpoint(endpoint, self.allow_remote)
+
+
+def check_endpoint(endpoint: str, allow_remote: bool = False) -> None:
+    """Raise ValueError unless `endpoint` is a Zenoh locator on loopback (or a unix socket)."""
+    proto, sep, address = endpoint.partition("/")
+    if not sep or not address:
+        raise ValueError(f"endpoint: expected '<proto>/<address>', got {endpoint!r}")
+    if proto == "unixsock-stream":
+        return
+    if proto not in ("tcp", "udp", "tls", "quic"):
+        raise ValueError(f"endpoint: unsupported protocol {proto!r} in {endpoint!r}")
+    host, _, port = address.rpartition(":")
+    host = host.strip("[]")
+    if not port.isdigit():
+        raise ValueError(f"endpoint: expected host:port, got {endpoint!r}")
+    if allow_remote:
+        return
+    if host in LOOPBACK_HOSTS:
+        return
+    try:
+        if ipaddress.ip_address(host).is_loopback:
+            return
+    except ValueError:
+        pass
+    raise ValueError(
+        f"endpoint: {endpoint!r} is not on loopback; pass allow_remote=True (deployments) to use it"
+    )
+
+
+def free_tcp_endpoint() -> str:
+    """A loopback TCP endpoint on a port that was free a moment ago (tests never use fixed ports)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return f"tcp/127.0.0.1:{s.getsockname()[1]}"
+
+
+def make_config(settings: ZenohSettings) -> zenoh.Config:
+    """A Zenoh config with scouting and gossip off and only the given endpoints."""
+    config = zenoh.Config.from_file(settings.config_file) if settings.config_file else zenoh.Config()
+    if not settings.config_file:
+        config.insert_json5("mode", json.dumps(settings.mode))
+        config.insert_json5("scouting/multicast/enabled", "false")
+        config.insert_json5("scouting/gossip/enabled", "false")
+        config.insert_json5("transport/link/tx/lease", str(settings.lease_ms))
+        config.insert_json5("transport/shared_memory/enabled", json.dumps(settings.shared_memory))
+        # Without explicit endpoints a peer would listen on every interface: pin it to loopback.
+        config.insert_json5("listen/endpoints", json.dumps(list(settings.listen)))
+    elif settings.listen:
+        config.insert_json5("listen/endpoints", json.dumps(list(settings.listen)))
+    if settings.connect:
+        config.insert_json5("connect/endpoints", json.dumps(list(settings.connect)))
+    return config
+
+
+def open_session(settings: ZenohSettings) -> zenoh.Session:
+    """Open a session; the caller closes it (`with open_session(...) as s:`)."""
+    return zenoh.open(make_config(settings))
+
+
+@dataclass
+class PeerPresence:
+    """Tracks one liveliness token (the peer process's presence), fed by a Zenoh callback.
+
+    The callback only flips flags under a lock (ZENOH_NOTES.md: never block in callbacks); the
+    owning loop reads them.
+    """
+
+    key: str
+    present: bool = False
+    appeared: int = 0  # times the peer appeared
+    vanished: int = 0  # times the peer vanished
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    _changed: threading.Condition = field(init=False, repr=False)
+    _subscriber: object | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        self._changed = threading.Condition(self._lock)
+
+    def attach(self, session: zenoh.Session) -> "PeerPresence":
+        self._subscriber = session.liveliness().declare_subscriber(self.key, self._on_sample, history=True)
+        return self
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        with self._changed:
+            if sample.kind == zenoh.SampleKind.PUT:
+                if not self.present:
+                    self.appeared += 1
+                self.present = True
+            else:
+                if self.present:
+                    self.vanished += 1
+                self.present = False
+            self._changed.notify_all()
+
+    def wait(self, present: bool = True, timeout: float | None = None) -> bool:
+        """Block until the peer is (or is not) present; False on timeout."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        with self._changed:
+            while self.present != present:
+                remaining = None if deadline is None else deadline - time.monotonic()
+                if remaining is not None and remaining <= 0:
+                    return False
+                self._changed.wait(remaining if remaining is None else min(remaining, 0.5))
+            return True
+
+    def snapshot(self) -> tuple[bool, int, int]:
+        with self._lock:
+            return self.present, self.appeared, self.vanished
+
+    def close(self) -> None:
+        if self._subscriber is not None:
+            self._subscriber.undeclare()  # type: ignore[attr-defined]
+            self._subscriber = None
+
+
+def declare_alive(session: zenoh.Session, key: str) -> zenoh.LivelinessToken:
+    """Announce this process on `key` until the token is undeclared or the process dies."""
+    return session.liveliness().declare_token(key)

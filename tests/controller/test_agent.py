@@ -1,0 +1,234 @@
+"""The agent end to end: DAN sides and timing, variants, motors, stop, SPL bookkeeping."""
+
+import math
+
+import numpy as np
+import pytest
+
+from controller.agent import Agent, Observation
+from controller.settings import AgentSettings
+from tests.controller.images import structured_image
+
+PI = math.pi
+LEFT_HIT = -2 * PI / 3  # heading 0, obstacle at +60° (left): push towards −120°
+RIGHT_HIT = 2 * PI / 3  # obstacle at −60° (right)
+
+
+@pytest.fixture(scope="module")
+def frames():
+    rng = np.random.default_rng(42)
+    return [structured_image(rng) for _ in range(80)]
+
+
+def run(agent: Agent, frames, n: int, hits: dict[int, float], pose=(0.0, 0.0, 0.0)):
+    out = []
+    for t in range(n):
+        hit = t in hits
+        out.append(agent.step(Observation(frames[t], *pose, hit, hits.get(t, 0.0))))
+    return out
+
+
+def z_of(agent: Agent, image) -> tuple[float, float]:
+    """MBON outputs for one view, without learning (a fresh trial's first frame)."""
+    agent.start_trial(99)
+    o = agent.step(Observation(image, 0.0, 0.0, 0.0))
+    return o.z_left, o.z_right
+
+
+def make(motor: str, **kw) -> Agent:
+    agent = Agent(AgentSettings(**kw))
+    agent.start_episode((100.0, 0.0), 0.2, motor)
+    agent.start_trial(1)
+    return agent
+
+
+def test_left_collision_velocity_dan_sides_and_tau_d(frames):
+    agent = make("velocity")  # τ_d = 6, τ_c = 15
+    out = run(agent, frames, 50, {20: LEFT_HIT})
+    assert out[20].learned == (1, 0) and out[20].mode == "escape"
+    assert [o.mode for o in out[20:35]] == ["escape"] * 15
+    assert out[35].mode == "goal" and out[35].learned == (0, 1)  # escape end: contralateral
+    assert all(o.learned == (0, 0) for i, o in enumerate(out) if i not in (20, 35))
+    z_l, z_r = z_of(agent, frames[14])  # the view τ_d = 6 frames before the collision
+    assert z_l == 0.0 and z_r > 0.7
+    z_l, z_r = z_of(agent, frames[29])  # the view 6 frames before the escape ended
+    assert z_r == 0.0 and z_l > 0.7
+    for t in (13, 15, 20):
+        assert z_of(agent, frames[t])[0] > 0.5  # neighbours were not learned
+
+
+def test_head_on_collision_discrete_dan_sides_and_tau_d(frames):
+    agent = make("discrete")  # τ_d = 1
+    out = run(agent, frames, 40, {10: PI})  # wall straight ahead: booked on the right
+    assert out[10].learned == (0, 1)
+    assert [o.mode for o in out[10:28]] == ["escape"] * 18  # τ_c = 2⌊(180−90)/10⌋
+    assert out[28].learned == (1, 0) and out[28].mode == "goal"
+    assert z_of(agent, frames[9])[1] == 0.0
+    assert z_of(agent, frames[27])[0] == 0.0
+
+
+def test_discrete_side_hit_without_escape_still_punishes(frames):
+    agent = make("discrete")
+    out = run(agent, frames, 15, {5: -PI / 2 - 0.1})  # obstacle left, almost side-on
+    assert out[5].learned == (1, 0) and out[5].mode == "goal"
+    assert all(o.mode == "goal" and o.learned == (0, 0) for o in out[6:])
+
+
+def test_new_collision_restarts_the_escape(frames):
+    agent = make("velocity")
+    out = run(agent, frames, 50, {20: LEFT_HIT, 25: RIGHT_HIT})
+    assert out[20].learned == (1, 0) and out[25].learned == (0, 1)
+    assert out[35].learned == (0, 0) and out[35].mode == "escape"  # the first never ends
+    assert out[40].learned == (1, 0) and out[40].mode == "goal"  # contralateral of right
+
+
+def test_escape_target_drives_the_command(frames):
+    agent = make("velocity")
+    out = run(agent, frames, 2, {0: PI})  # frame 0 has no view to learn
+    assert out[0].learned == (0, 0)
+    # θ' = γ_c = π at the collision frame, φ = 0: Δσ = π → back away (v = −1)
+    assert out[0].linear == pytest.approx(-1.0) and out[0].angular == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a1_never_escapes_and_never_looks(frames):
+    agent = make("velocity", variant="A1")
+    before = agent.memory_checksum()
+    out = run(agent, frames, 40, {10: LEFT_HIT, 11: LEFT_HIT})
+    assert all(o.mode == "goal" and o.learned == (0, 0) for o in out)
+    assert all(o.phi == 0.0 and (o.z_left, o.z_right) == (1.0, 1.0) for o in out)
+    assert agent.memory_checksum() == before
+    assert agent.mushroom_body._frame == -1  # the MB never ran
+
+
+def test_a2_escapes_but_phi_is_zero(frames):
+    agent = make("velocity", variant="A2")
+    before = agent.memory_checksum()
+    out = run(agent, frames, 40, {10: LEFT_HIT})
+    assert [o.mode for o in out[10:25]] == ["escape"] * 15 and out[25].mode == "goal"
+    assert all(o.phi == 0.0 and o.learned == (0, 0) for o in out)
+    assert agent.memory_checksum() == before
+    assert agent.mushroom_body._frame == -1
+
+
+def test_full_variant_steers_away_from_a_learned_view(frames):
+    agent = make("velocity")
+    run(agent, frames, 30, {20: LEFT_HIT})
+    agent.start_trial(2)
+    # goal 0.5 rad to the left; without the MB the robot would turn left
+    o = agent.step(Observation(frames[14], 0.0, 0.0, -0.5))
+    assert o.phi == pytest.approx(PI * (0.0 - o.z_right))  # φ = π(z_L − z_R) < 0
+    assert o.angular < 0.0  # turns right, away from the left obstacle
+
+
+def test_phi_lowpass(frames):
+    agent = make("velocity", phi_lowpass=0.95)
+    run(agent, frames, 30, {20: LEFT_HIT})
+    agent.start_trial(2)  # φ state back to 0
+    o = agent.step(Observation(frames[14], 0.0, 0.0, 0.0))
+    assert o.phi == pytest.approx(0.05 * PI * (o.z_left - o.z_right))
+    o2 = agent.step(Observation(frames[14], 0.0, 0.0, 0.0))
+    assert o2.phi == pytest.approx(0.95 * o.phi + 0.05 * PI * (o2.z_left - o2.z_right))
+
+
+def test_discrete_motor_mapping(frames):
+    agent = make("discrete", variant="A1")
+    img = frames[0]
+    assert agent.step(Observation(img, 0.0, 0.0, 0.0)).action == "forward"
+    assert agent.step(Observation(img, 0.0, 0.0, -PI / 2)).action == "left"
+    o = agent.step(Observation(img, 0.0, 0.0, PI / 2))
+    assert (o.action, o.linear, o.angular) == ("right", 0.0, -1.0)
+    assert agent.step(Observation(img, 0.0, 0.0, math.radians(9.0))).action == "forward"
+
+
+def test_velocity_motor_mapping(frames):
+    agent = make("velocity", variant="A1")
+    o = agent.step(Observation(frames[0], 0.0, 0.0, -PI / 2))  # goal 90° to the left
+    assert o.action is None and o.linear == pytest.approx(0.0, abs=1e-12)
+    assert o.angular == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("motor", ["velocity", "discrete"])
+def test_stop_within_success_radius(frames, motor):
+    agent = make(motor)
+    before = agent.memory_checksum()
+    o = agent.step(Observation(frames[0], 99.85, 0.0, 1.0, True, PI))
+    assert (o.mode, o.action, o.linear, o.angular) == ("stop", "stop", 0.0, 0.0)
+    assert o.learned == (0, 0) and agent.memory_checksum() == before
+    assert agent.step(Observation(frames[1], 99.7, 0.0, 1.0)).mode != "stop"
+
+
+def test_end_trial_spl_and_proxy(frames):
+    agent = make("velocity")
+    r = agent.end_trial(True, 10.0)
+    assert r.spl == pytest.approx(0.1) and r.spl_previous == 0.0
+    r = agent.end_trial(True, 12.0)  # same episode: longer path → lower proxy
+    assert r.spl == pytest.approx(1 / 12) and not r.consolidated
+    with pytest.raises(ValueError, match="spl: expected None as in the earlier trials"):
+        agent.end_trial(True, 10.0, spl=0.5)
+    agent.start_episode((1.0, 0.0), 0.2, "velocity")
+    r = agent.end_trial(False, 5.0, spl=0.0)
+    assert r.spl == 0.0 and r.consolidated  # 0 ≥ SPL_0 = 0
+    with pytest.raises(ValueError, match="spl: expected a number in \\[0, 1\\], got 1.5"):
+        agent.end_trial(True, 5.0, spl=1.5)
+    with pytest.raises(ValueError, match="path_length: expected finite ≥ 0 m, got nan"):
+        agent.end_trial(True, float("nan"))
+
+
+def test_selective_consolidation_through_the_agent(frames):
+    agent = make("velocity")
+    run(agent, frames, 30, {20: LEFT_HIT})
+    r1 = agent.end_trial(False, 8.0, spl=0.0)
+    assert (r1.views_learned_left, r1.views_learned_right) == (1, 0)  # escape did not end
+    assert not r1.learning_finished  # the new memory is pending in ITM
+    agent.start_trial(2)
+    run(agent, frames, 5, {})
+    r2 = agent.end_trial(True, 5.0, spl=0.8)
+    assert r2.consolidated and r2.ltm_changed and (r2.ltm_views_left, r2.ltm_views_right) == (1, 0)
+    agent.start_trial(3)
+    run(agent, frames, 5, {})
+    r3 = agent.end_trial(True, 5.0, spl=0.8)
+    assert r3.learning_finished
+
+
+def test_start_episode_resets_all_memory(frames):
+    agent = make("velocity")
+    fresh = agent.memory_checksum()
+    run(agent, frames, 40, {20: LEFT_HIT})
+    agent.end_trial(False, 3.0)
+    assert agent.memory_checksum() != fresh
+    agent.start_episode((1.0, 1.0), 0.2, "discrete")
+    assert agent.memory_checksum() == fresh
+
+
+def test_start_trial_abandons_an_escape(frames):
+    agent = make("velocity")
+    run(agent, frames, 25, {20: LEFT_HIT})
+    agent.start_trial(2)
+    assert agent.step(Observation(frames[0], 0.0, 0.0, 0.0)).mode == "goal"
+
+
+def test_usage_errors():
+    agent = Agent(AgentSettings(variant="A1", n_kc=1000, k=10))
+    with pytest.raises(RuntimeError, match="step before start_episode"):
+        agent.step(Observation(np.zeros((8, 8), np.uint8), 0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="motor: expected one of"):
+        agent.start_episode((0.0, 0.0), 0.2, "legs")
+    with pytest.raises(ValueError, match="success_radius: expected finite > 0 m"):
+        agent.start_episode((0.0, 0.0), 0.0, "velocity")
+    with pytest.raises(ValueError, match="goal_xy: expected finite numbers"):
+        agent.start_episode((float("inf"), 0.0), 0.2, "velocity")
+    with pytest.raises(ValueError, match="goal_xy: expected two numbers"):
+        agent.start_episode((1.0,), 0.2, "velocity")
+
+
+def test_best_checkpoint_restore(frames):
+    agent = make("velocity", consolidation="unconditional", keep_best_checkpoint=True)
+    fresh = agent.memory_checksum()
+    agent.end_trial(True, 1.0, spl=0.9)  # trial 1, best, started from W_0
+    agent.start_trial(2)
+    run(agent, frames, 40, {20: LEFT_HIT})
+    r = agent.end_trial(True, 1.0, spl=0.5)
+    assert r.best_trial == 1
+    assert agent.restore_best_checkpoint() == 1
+    assert np.all(agent.mushroom_body.w == 1.0)
+    assert agent.memory_checksum() != fresh  # the checkpoint itself is part of the memory

@@ -1,0 +1,161 @@
+"""CX equations against hand-worked cases (MODEL.md "Central complex (CX) steering")."""
+
+import math
+
+import pytest
+
+from controller import central_complex as cx
+from controller.settings import LEFT, RIGHT
+
+PI = math.pi
+DEG = PI / 180.0
+
+
+@pytest.mark.parametrize(
+    "a, expected",
+    [(0.5, 0.5), (PI, PI), (-PI, PI), (3 * PI / 2, -PI / 2), (-3 * PI / 2, PI / 2),
+     (7 * PI, PI), (2 * PI, 0.0), (-0.1, -0.1)],
+)
+def test_wrap_angle_to_half_open_interval(a, expected):
+    assert cx.wrap_angle(a) == pytest.approx(expected, abs=1e-12)
+    assert -PI < cx.wrap_angle(a) <= PI
+
+
+def test_goal_direction():
+    assert cx.goal_direction(1.0, 1.0, 1.0, 3.0) == pytest.approx(PI / 2)
+    assert cx.goal_direction(0.0, 0.0, -1.0, -1.0) == pytest.approx(-3 * PI / 4)
+
+
+def test_mb_modulation_eq_mb_modulation():
+    # φ = π (z_L − z_R): z = (0.25, 0.75) → −π/2; a depressed left side → turn right (φ < 0)
+    assert cx.mb_modulation(0.25, 0.75) == pytest.approx(-PI / 2)
+    assert cx.mb_modulation(1.0, 1.0) == 0.0
+    assert cx.mb_modulation(1.0, 0.0) == pytest.approx(PI)
+
+
+def test_steering_error_wraps_eq_angle2rotate():
+    # θ = 170°, σ = −170°: θ − σ = 340° → −20°
+    assert cx.steering_error(170 * DEG, -170 * DEG, 0.0) == pytest.approx(-20 * DEG)
+    # plus φ = −90° → −110°
+    assert cx.steering_error(170 * DEG, -170 * DEG, -PI / 2) == pytest.approx(-110 * DEG)
+    # θ = −170°, σ = 170°, φ = +π: −340° + 180° = −160°
+    assert cx.steering_error(-170 * DEG, 170 * DEG, PI) == pytest.approx(-160 * DEG)
+
+
+def test_lowpass_published_filter():
+    assert cx.lowpass(1.0, 0.0, 0.95) == pytest.approx(0.95)
+    assert cx.lowpass(0.0, 1.0, 0.95) == pytest.approx(0.05)
+
+
+def test_wall_straight_ahead_tie_goes_left():
+    # heading 0, wall ahead: push γ_c = π. Both tangents ±π/2 are at exactly π/2 from σ;
+    # the tie escapes to the left (CCW) and books the obstacle on the right.
+    assert cx.escape_tangent(PI, 0.0) == pytest.approx(PI / 2)
+    assert cx.collision_side(PI, 0.0) == RIGHT
+    assert cx.discrete_escape_frames(PI, 0.0) == 18  # 2⌊(180 − 90)/10⌋
+
+
+def test_wall_ahead_when_heading_north():
+    sigma = PI / 2
+    gamma_c = -PI / 2
+    assert cx.collision_side(gamma_c, sigma) == RIGHT
+    assert cx.wrap_angle(cx.escape_tangent(gamma_c, sigma)) == pytest.approx(PI)  # west = left
+
+
+def test_hit_on_left_front_almost_side_on():
+    # obstacle at bearing +90° − 0.1 rad (left, a little ahead); push γ_c = −π/2 − 0.1
+    gamma_c = -PI / 2 - 0.1
+    assert cx.collision_side(gamma_c, 0.0) == LEFT
+    assert cx.escape_tangent(gamma_c, 0.0) == pytest.approx(-0.1)  # along the obstacle
+    # |γ_c − σ| = 95.7° → 2⌊0.57⌋ = 0: no escape for the discrete robot
+    assert cx.discrete_escape_frames(gamma_c, 0.0) == 0
+
+
+@pytest.mark.parametrize(
+    "gamma_c, side, gamma_e, frames",
+    [
+        (-3 * PI / 4, LEFT, -PI / 4, 8),  # obstacle left-front at +45°
+        (3 * PI / 4, RIGHT, PI / 4, 8),  # obstacle right-front at −45°
+        (PI / 4, RIGHT, -PI / 4, 0),  # obstacle behind-right, pushed forward-left
+        (-PI / 4, LEFT, PI / 4, 0),  # obstacle behind-left
+    ],
+)
+def test_escape_geometry_table(gamma_c, side, gamma_e, frames):
+    sigma = 0.3  # rotate the whole case: the geometry is relative to the heading
+    assert cx.collision_side(gamma_c + sigma, sigma) == side
+    got = cx.escape_tangent(gamma_c + sigma, sigma)
+    assert cx.wrap_angle(got - sigma) == pytest.approx(gamma_e)
+    assert abs(cx.wrap_angle(got - sigma)) < PI / 2
+    assert abs(cx.wrap_angle(got - (gamma_c + sigma))) == pytest.approx(PI / 2)
+    assert cx.discrete_escape_frames(gamma_c + sigma, sigma) == frames
+
+
+@pytest.mark.parametrize("rel_deg, frames", [(99.0, 0), (100.0, 2), (110.0, 4), (119.9, 4),
+                                             (135.0, 8), (170.0, 16), (180.0, 18), (-150.0, 12)])
+def test_discrete_escape_duration_formula(rel_deg, frames):
+    sigma = 1.0
+    assert cx.discrete_escape_frames(sigma + rel_deg * DEG, sigma) == frames
+
+
+def test_discrete_duration_uses_the_turn_step():
+    assert cx.discrete_escape_frames(PI, 0.0, turn_deg=30.0) == 6  # 2⌊90/30⌋
+
+
+def test_escape_target_paper_profile_velocity():
+    # γ_c = π, γ_e = π/2, τ_c = 15: θ'_j = π − (π/2)·j/15
+    for j in (0, 5, 14):
+        expected = cx.wrap_angle(PI - (PI / 2) * j / 15)
+        got = cx.escape_target(PI, PI / 2, j, 15, "paper", "velocity")
+        assert cx.wrap_angle(got - expected) == pytest.approx(0.0, abs=1e-12)
+    assert cx.escape_target(PI, PI / 2, 5, 15, "paper", "velocity") == pytest.approx(5 * PI / 6)
+    # it approaches but does not reach γ_e
+    assert cx.escape_target(PI, PI / 2, 14, 15, "paper", "velocity") > PI / 2 + 0.05
+
+
+def test_escape_target_crosses_the_wrap_point():
+    # γ_c = 3π/4 + 0.5 (wraps), γ_e = γ_c − π/2: the target moves by −π/2 in total
+    gamma_c = cx.wrap_angle(3 * PI / 4 + 0.5)
+    gamma_e = cx.wrap_angle(gamma_c - PI / 2)
+    mid = cx.escape_target(gamma_c, gamma_e, 5, 10, "paper", "discrete")
+    assert cx.wrap_angle(mid - (gamma_c - PI / 4)) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_escape_target_published_profiles():
+    assert cx.escape_target(PI, PI / 2, 0, 18, "published", "discrete") == PI / 2
+    assert cx.escape_target(PI, PI / 2, 9, 18, "published", "discrete") == PI / 2
+    assert cx.escape_target(PI, PI / 2, 0, 15, "published", "velocity") == pytest.approx(PI)
+    assert cx.escape_target(PI, PI / 2, 14, 15, "published", "velocity") == pytest.approx(PI / 2)
+    assert cx.escape_target(PI, PI / 2, 7, 15, "published", "velocity") == pytest.approx(3 * PI / 4)
+
+
+def test_plan_escape():
+    side, plan = cx.plan_escape(7, PI, 0.0, "velocity", 15, 10.0)
+    assert side == RIGHT and plan is not None
+    assert (plan.t_c, plan.tau_c, plan.side) == (7, 15, RIGHT)
+    assert plan.gamma_e == pytest.approx(PI / 2)
+    side, plan = cx.plan_escape(7, -PI / 2 - 0.1, 0.0, "discrete", 15, 10.0)
+    assert side == LEFT and plan is None  # τ_c = 0: DAN fires, no escape
+
+
+def test_motor_discrete_threshold_is_inclusive():
+    turn = 10 * DEG
+    assert cx.motor_discrete(10 * DEG, turn) == "left"
+    assert cx.motor_discrete(9.99 * DEG, turn) == "forward"
+    assert cx.motor_discrete(-10 * DEG, turn) == "right"
+    assert cx.motor_discrete(-9.99 * DEG, turn) == "forward"
+    assert cx.motor_discrete(PI, turn) == "left"
+
+
+def test_motor_velocity():
+    assert cx.motor_velocity(0.0) == (1.0, 0.0)
+    v, w = cx.motor_velocity(PI / 2)
+    assert (v, w) == (pytest.approx(0.0, abs=1e-12), pytest.approx(1.0))  # CCW positive
+    v, w = cx.motor_velocity(PI)
+    assert (v, w) == (pytest.approx(-1.0), pytest.approx(0.0, abs=1e-12))  # target behind
+    v, w = cx.motor_velocity(-PI / 4)
+    assert (v, w) == (pytest.approx(math.sqrt(0.5)), pytest.approx(-math.sqrt(0.5)))
+
+
+def test_within_radius():
+    assert cx.within_radius(0.0, 0.0, 0.2, 0.0, 0.2)
+    assert not cx.within_radius(0.0, 0.0, 0.2, 0.01, 0.2)

@@ -1,0 +1,69 @@
+import pytest
+
+from controller.settings import AgentSettings
+
+
+def test_defaults_are_the_papers():
+    s = AgentSettings()
+    assert (s.n_pn, s.n_kc, s.pn_per_kc, s.k, s.alpha) == (1089, 32000, 10.0, 320, 1.0)
+    assert s.variant == "full" and s.consolidation == "selective"
+    assert s.tau_d_for("discrete") == 1 and s.tau_d_for("velocity") == 6
+    assert AgentSettings(tau_d=3).tau_d_for("velocity") == 3
+    assert s.max_tau_d() == 6
+
+
+def test_mapping_round_trip():
+    s = AgentSettings(variant="A2", phi_lowpass=0.95, tau_d=2, seed=7, keep_best_checkpoint=True)
+    assert AgentSettings.from_mapping(s.to_mapping()) == s
+    assert AgentSettings.from_mapping(None) == AgentSettings()
+    assert AgentSettings.from_mapping({}) == AgentSettings()
+
+
+def test_unknown_key_is_named():
+    with pytest.raises(ValueError, match="'n_kcs': unknown agent setting"):
+        AgentSettings.from_mapping({"n_kcs": 10})
+
+
+def test_not_a_mapping():
+    with pytest.raises(ValueError, match="agent: expected a mapping, got list"):
+        AgentSettings.from_mapping([1, 2])  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    "mapping, pattern",
+    [
+        ({"variant": "A3"}, r"variant: expected one of \['full', 'A1', 'A2'\], got str 'A3'"),
+        ({"consolidation": 1}, r"consolidation: expected one of .*got int 1"),
+        ({"escape_profile": "fancy"}, r"escape_profile: expected one of"),
+        ({"keep_best_checkpoint": 1}, r"keep_best_checkpoint: expected bool, got int 1"),
+        ({"n_kc": 10.5}, r"n_kc: expected int, got float 10.5"),
+        ({"n_kc": True}, r"n_kc: expected int, got bool True"),
+        ({"k": 0}, r"k: expected int in \[1, 32000\], got 0"),
+        ({"k": 40000}, r"k: expected int in \[1, 32000\], got 40000"),
+        ({"alpha": 0.0}, r"alpha: expected number in \(0.0, 1.0\], got 0.0"),
+        ({"alpha": float("nan")}, r"alpha: expected number"),
+        ({"alpha": "1"}, r"alpha: expected number, got str '1'"),
+        ({"tau_d": -1}, r"tau_d: expected int in \[0, 1000\], got -1"),
+        ({"tau_c_velocity": 0}, r"tau_c_velocity: expected int in \[1, 10000\]"),
+        ({"phi_lowpass": 1.0}, r"phi_lowpass: expected number in \[0.0, 1.0\), got 1.0"),
+        ({"n_pn": 1000}, r"n_pn: expected image_side² = 1089, got 1000"),
+        ({"dog_sigma_surround": 0.5}, r"dog_sigma_surround: expected > dog_sigma_centre"),
+        ({"dog_sigma_centre": -1.0}, r"dog_sigma_centre: expected number in \(0.0"),
+        ({"seed": -3}, r"seed: expected int in \[0,"),
+        ({"pn_per_kc": 0}, r"pn_per_kc: expected number in \(0.0, 1089.0\], got 0"),
+        ({"discrete_turn_deg": 0}, r"discrete_turn_deg: expected number in \(0.0, 180.0\]"),
+    ],
+)
+def test_bad_values_name_the_field(mapping, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        AgentSettings.from_mapping(mapping)
+
+
+def test_direct_construction_is_validated_too():
+    with pytest.raises(ValueError, match="variant"):
+        AgentSettings(variant="OL")
+
+
+def test_bad_motor_is_named():
+    with pytest.raises(ValueError, match="motor: expected one of"):
+        AgentSettings().tau_d_for("wheels")

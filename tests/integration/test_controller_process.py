@@ -1,0 +1,143 @@
+"""The real controller process driven over Zenoh on loopback by the kinematic body, in lockstep."""
+
+from __future__ import annotations
+
+import shutil
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from protocol.codec import decode, encode
+from protocol.messages import Command, EpisodeStart, Frame, TrialStart
+from simhost.kinematic import KinematicRobot, KinematicSettings, room_with_obstacle
+from simhost.trial import TrialSpec, run_trial, _frame
+from tests.processes import body_link, controller_process, new_endpoint, wait_until
+
+START = (1.0, 3.0, 0.0)
+GOAL = (5.0, 3.0)  # behind the block in the middle of the room
+
+
+def spec(trial: int, frames: int = 150, episode: str = "ep0") -> TrialSpec:
+    return TrialSpec(episode_id=episode, trial=trial, start=START, goal=GOAL, max_frames=frames)
+
+
+def start_episode(link, motor: str = "discrete", resume: bool = False, agent: dict | None = None) -> None:
+    link.wait_for_controller()
+    link.control(EpisodeStart(episode_id="ep0", goal=GOAL, success_radius=0.2, max_frames=150,
+                              motor=motor, agent=agent, resume=resume))
+
+
+def test_lockstep_episode_commands_in_order_and_memory_reload(tmp_path: Path) -> None:
+    endpoint = new_endpoint()
+    memory = tmp_path / "memory.npz"
+    robot = KinematicRobot(room_with_obstacle())
+    with controller_process(endpoint, memory=memory, log_path=tmp_path / "a.log"), body_link(endpoint) as link:
+        start_episode(link)
+        first = run_trial(link, robot, spec(1))
+        second = run_trial(link, robot, spec(2))
+        assert first.frames + second.frames >= 150, (first.reason, second.reason)
+        for record in (first, second):
+            assert record.outcome != "aborted", record.reason
+            seqs = [c[0] for c in record.commands]
+            assert seqs == list(range(len(seqs))), "commands answer frames one by one, in order"
+            assert record.consolidation is not None
+        assert first.collisions > 0, "the block between start and goal is hit on the first trial"
+        checksum_after_2 = second.consolidation["memory_checksum"]
+        shutil.copy(memory, tmp_path / "after_trial_2.npz")
+        third = run_trial(link, robot, spec(3))
+    assert link.stats.frames_resent == 0
+
+    # A second controller process resumes from the saved memory and behaves identically.
+    shutil.copy(tmp_path / "after_trial_2.npz", memory)
+    with controller_process(endpoint, memory=memory, log_path=tmp_path / "b.log"), body_link(endpoint) as link:
+        start_episode(link, resume=True)
+        again = run_trial(link, robot, spec(3))
+    assert again.commands == third.commands
+    assert again.path == third.path
+    assert again.consolidation == third.consolidation
+
+    from controller.agent import Agent
+    from controller.settings import AgentSettings
+
+    agent = Agent(AgentSettings())
+    agent.start_episode(GOAL, 0.2, "discrete")
+    agent.load_memory(tmp_path / "after_trial_2.npz")
+    assert agent.memory_checksum() == checksum_after_2
+
+
+def test_duplicate_frame_answered_from_cache(tmp_path: Path) -> None:
+    endpoint = new_endpoint()
+    robot = KinematicRobot(room_with_obstacle())
+    received: list[bytes] = []
+    with controller_process(endpoint, log_path=tmp_path / "c.log"), body_link(endpoint) as link:
+        start_episode(link)
+        link.control(TrialStart(episode_id="ep0", trial=1))
+        tap = link._session.declare_subscriber(link.keys.cmd, lambda s: received.append(s.payload.to_bytes()))
+        robot.reset(*START)
+        commands = []
+        for seq in range(40):
+            frame = _frame(seq, seq / 30, seq - 1, robot.sense())
+            command = link.exchange(frame)
+            commands.append(command)
+            if seq % 10 == 5:  # the body resends this frame: the answer must be the same command
+                link.publish(frame)
+                assert wait_until(lambda: sum(decode(r).seq == seq for r in received) >= 2)
+            robot.step(command)
+        tap.undeclare()
+        # Stale frames (seq going back) are dropped, not answered.
+        before = len(received)
+        link.publish(_frame(3, 2.0, 2, robot.sense()))
+        time.sleep(0.3)
+        assert len(received) == before
+    by_seq: dict[int, list[Command]] = {}
+    for raw in received:
+        c = decode(raw, Command)
+        by_seq.setdefault(c.seq, []).append(c)
+    for seq, answers in by_seq.items():
+        assert all(a == answers[0] for a in answers), f"frame {seq} answered differently"
+        assert len(answers) == (2 if seq % 10 == 5 else 1)
+    assert [c.seq for c in commands] == list(range(40))
+
+
+def test_malformed_input_dropped_and_counted(tmp_path: Path) -> None:
+    endpoint = new_endpoint()
+    robot = KinematicRobot(room_with_obstacle())
+    log = tmp_path / "d.log"
+    with controller_process(endpoint, log_path=log), body_link(endpoint) as link:
+        start_episode(link)
+        link.control(TrialStart(episode_id="ep0", trial=1))
+        robot.reset(*START)
+        pub = link._session.declare_publisher(link.keys.frame)
+        for bad in (b"\x00garbage", encode(Command(seq=1, mode="velocity")), b"\x81\xa1v\x02"):
+            pub.put(bad)
+        # A refused control request gets an error reply naming the field.
+        replies = list(link._session.get(link.keys.control, payload=b"\x81\xa1v\x01", timeout=5))
+        assert replies and replies[0].err is not None and b"type" in replies[0].err.payload.to_bytes()
+        # The controller still answers good frames.
+        command = link.exchange(_frame(0, 0.0, -1, robot.sense()))
+        assert command.seq == 0 and command.mode == "discrete"
+    text = log.read_text()
+    assert "dropped frame message" in text
+    assert "rejected" in text
+
+
+def test_velocity_motor_and_body_vanishing(tmp_path: Path) -> None:
+    endpoint = new_endpoint()
+    robot = KinematicRobot(room_with_obstacle(), KinematicSettings(motor="velocity"))
+    log = tmp_path / "e.log"
+    with controller_process(endpoint, log_path=log):
+        with body_link(endpoint) as link:
+            start_episode(link, motor="velocity")
+            record = run_trial(link, robot, spec(1, frames=60))
+            assert record.outcome != "aborted", record.reason
+            assert all(abs(c[2]) <= 1 and abs(c[3]) <= 1 for c in record.commands)
+            assert any(c[2] > 0.5 for c in record.commands), "drives towards the goal"
+        # The body is gone: the controller notices and waits; a new body carries on in the same episode.
+        assert wait_until(lambda: "body vanished" in log.read_text(), timeout=5)
+        with body_link(endpoint) as link:
+            link.wait_for_controller()
+            record = run_trial(link, robot, spec(2, frames=30))
+            assert record.outcome != "aborted", record.reason
+            assert record.consolidation is not None

@@ -1,0 +1,64 @@
+"""Real time over Zenoh with the real controller process and the kinematic body."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from protocol.messages import EpisodeStart
+from simhost.kinematic import KinematicRobot, KinematicSettings, room_with_obstacle
+from simhost.trial import TrialSpec, run_trial
+from tests.processes import body_link, controller_process, new_endpoint
+
+GOAL = (5.0, 3.0)
+
+
+def realtime_spec(trial: int, frames: int) -> TrialSpec:
+    return TrialSpec(episode_id="rt", trial=trial, start=(1.0, 1.0, 0.0), goal=GOAL, max_frames=frames,
+                     timing="realtime", success_rule="centre_within")
+
+
+def test_realtime_run_keeps_its_period(tmp_path: Path) -> None:
+    endpoint = new_endpoint()
+    robot = KinematicRobot(room_with_obstacle(), KinematicSettings(motor="velocity"))
+    with controller_process(endpoint, timing="realtime", log_path=tmp_path / "rt.log"), body_link(endpoint) as link:
+        link.wait_for_controller()
+        link.control(EpisodeStart(episode_id="rt", goal=GOAL, success_radius=0.2, max_frames=90, motor="velocity"))
+        record = run_trial(link, robot, realtime_spec(1, 90))
+    assert record.outcome != "aborted", record.reason
+    assert record.deadman_stops == 0
+    assert record.late_ticks <= 2, f"{record.late_ticks} late ticks (shared machine: a couple allowed)"
+    lags = [n - c[0] for n, c in enumerate(record.commands)]
+    assert len(record.commands) >= 0.8 * record.frames, "most frames get their own command"
+    assert np.median(lags) <= 2
+
+
+def test_deadman_stops_robot_when_controller_is_killed(tmp_path: Path) -> None:
+    endpoint = new_endpoint()
+    robot = KinematicRobot(room_with_obstacle(obstacle=None), KinematicSettings(motor="velocity"))
+    with controller_process(endpoint, timing="realtime", log_path=tmp_path / "k.log") as proc, body_link(endpoint) as link:
+        link.wait_for_controller()
+        link.control(EpisodeStart(episode_id="rt", goal=(5.5, 5.5), success_radius=0.2, max_frames=300, motor="velocity"))
+        result = {}
+        runner = threading.Thread(target=lambda: result.setdefault("r", run_trial(link, robot, TrialSpec(
+            episode_id="rt", trial=1, start=(0.5, 0.5, math.pi / 4), goal=(5.5, 5.5), max_frames=300,
+            timing="realtime", success_rule="centre_within"))))
+        runner.start()
+        time.sleep(1.0)
+        killed_at = time.monotonic()
+        os.kill(proc.pid, signal.SIGKILL)
+        runner.join(timeout=20)
+    record = result["r"]
+    assert record.outcome == "aborted" and "vanished" in record.reason
+    path = np.asarray(record.path)
+    stamps = np.asarray(record.stamps)
+    moving = np.hypot(*np.diff(path, axis=0).T) > 1e-9
+    last_move = stamps[1:][moving].max()
+    assert last_move - killed_at <= 0.3, f"robot still moved {last_move - killed_at:.3f} s after the kill"
+    assert moving[: int(0.5 * 30)].any(), "it was driving before the kill"

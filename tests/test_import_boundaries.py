@@ -1,0 +1,45 @@
+"""DESIGN.md: imports flow controller → protocol ← simhost. Checked in a fresh interpreter."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+WALK = """
+import importlib, pkgutil, sys
+import {package}
+for m in pkgutil.walk_packages({package}.__path__, '{package}.'):
+    importlib.import_module(m.name)
+print(' '.join(sorted({{m.split('.')[0] for m in sys.modules}})))
+"""
+
+
+def imported_roots(package: str) -> set[str]:
+    out = subprocess.run([sys.executable, "-c", WALK.format(package=package)], cwd=ROOT,
+                         capture_output=True, text=True, check=True, timeout=120)
+    return set(out.stdout.split())
+
+
+def test_controller_needs_nothing_of_the_simulator() -> None:
+    roots = imported_roots("controller")
+    assert not roots & {"pybullet", "matplotlib", "simhost", "tqdm", "skfmm"}, roots & {"pybullet", "matplotlib", "simhost"}
+    assert "protocol" in roots
+
+
+def test_protocol_imports_neither_side() -> None:
+    roots = imported_roots("protocol")
+    assert not roots & {"controller", "simhost", "pybullet"}
+
+
+def test_protocol_messages_are_plain_data() -> None:
+    out = subprocess.run([sys.executable, "-c", "import sys, protocol.messages, protocol.codec;"
+                          "print(' '.join(m.split('.')[0] for m in sys.modules))"],
+                         cwd=ROOT, capture_output=True, text=True, check=True, timeout=60)
+    assert "zenoh" not in out.stdout.split()
+
+
+def test_simhost_never_imports_controller() -> None:
+    assert "controller" not in imported_roots("simhost")
