@@ -333,9 +333,13 @@ class ControllerNode:
 
     def _trial_end(self, request: TrialEnd) -> Ack:
         assert self.agent is not None and self.episode is not None
-        report = self.agent.end_trial(
-            success=request.outcome == "success", path_length=request.path_length, spl=request.spl
-        )
+        try:
+            report = self.agent.end_trial(
+                success=request.outcome == "success", path_length=request.path_length, spl=request.spl
+            )
+        except ValueError as exc:  # e.g. spl given in some trials of the episode and not in others
+            return Ack(request="trial_end", ok=False, episode_id=request.episode_id, trial=request.trial,
+                       error=str(exc))
         self.episode.trial = 0
         error = ""
         if self.settings.memory_path:
