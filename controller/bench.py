@@ -27,7 +27,6 @@ import argparse  # noqa: E402
 import gc  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
-import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 import tracemalloc  # noqa: E402
@@ -41,6 +40,8 @@ from controller import central_complex as cx  # noqa: E402
 from controller.agent import Agent, Observation, StepOutput  # noqa: E402
 from controller.mushroom_body import kwta  # noqa: E402
 from controller.settings import LEFT, RIGHT, AgentSettings  # noqa: E402
+from protocol.host_facts import machine_info as host_machine_info  # noqa: E402
+from protocol.host_facts import rss_bytes  # noqa: E402
 
 TARGETS = {"p50_us": 1000.0, "p99_us": 2000.0, "ratio": 50.0,
            "arena_bytes": 4 * 1024 * 1024, "rss_bytes": 100 * 1024 * 1024, "growth_bytes": 0}
@@ -76,29 +77,6 @@ def make_observations(frames: Sequence[np.ndarray]) -> list[Observation]:
         direction = HIT_DIRECTIONS[(t // COLLISION_EVERY) % len(HIT_DIRECTIONS)]
         obs.append(Observation(img, 0.01 * t, 0.0, 0.1 * math.sin(0.05 * t), hit, direction))
     return obs
-
-
-def rss_bytes() -> int:
-    """Resident set size of this process from /proc/self/status (0 where unavailable)."""
-    try:
-        with open("/proc/self/status") as f:
-            for line in f:
-                if line.startswith("VmRSS:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    return 0
-
-
-def cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def percentiles_us(samples_ns: Sequence[int]) -> dict[str, float]:
@@ -240,17 +218,8 @@ class NaiveAgent:
 
 
 def machine_info() -> dict[str, Any]:
-    return {
-        "platform": platform.platform(),
-        "python": sys.version.split()[0],
-        "cpu_model": cpu_model(),
-        "cpu_count": os.cpu_count(),
-        "numpy": np.__version__,
-        "opencv": cv2.__version__,
-        "opencv_threads": cv2.getNumThreads(),
-        "env": {key: os.environ.get(key) for key in
-                ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")},
-    }
+    return {**host_machine_info(), "numpy": np.__version__, "opencv": cv2.__version__,
+            "opencv_threads": cv2.getNumThreads()}
 
 
 def run(steps: int, naive_steps: int, growth_steps: int, seed: int) -> dict[str, Any]:

@@ -17,6 +17,9 @@ def main(argv: list[str] | None = None) -> int:
     cli_run.add_parser(commands)
     cli_episodes.add_parser(commands)
     cli_kinematic.add_parser(commands)
+    from simhost import cli_bench_speed
+
+    cli_bench_speed.add_parser(commands)
     args = parser.parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")

@@ -74,10 +74,12 @@ class TrialRecord:
     collision_points: list[tuple[float, float]] = field(default_factory=list)
     commands: list[tuple[int, str, float, float]] = field(default_factory=list)  # seq, action, linear, angular
     deadman_stops: int = 0
+    deadman_at: float | None = None  # [s] monotonic time of the last deadman stop
     late_ticks: int = 0  # real time: ticks that started later than one period after the previous
     tick_jitter_ms: list[float] = field(default_factory=list)
     consolidation: dict | None = None
     wall_s: float = 0.0
+    link_error: bool = False  # the trial ended because the link to the controller failed (BodyError)
 
     @property
     def collisions(self) -> int:
@@ -135,7 +137,7 @@ def run_trial(link: BodyLink, body: Body, spec: TrialSpec, first_seq: int = 0) -
         else:
             _realtime(link, body, spec, record, sensed, first_seq)
     except BodyError as exc:
-        record.outcome, record.reason = "aborted", str(exc)
+        record.outcome, record.reason, record.link_error = "aborted", str(exc), True
         body.step(None)  # the robot stops
     record.wall_s = time.monotonic() - started
     if link.controller.present:
@@ -218,6 +220,7 @@ def _realtime(link: BodyLink, body: Body, spec: TrialSpec, record: TrialRecord, 
         if now - current_at > spec.deadman_s:
             if current is not None:
                 record.deadman_stops += 1
+                record.deadman_at = now
             current = None
             if not link.controller.present:
                 body.step(None)

@@ -1,0 +1,111 @@
+"""The simulator host and the real controller process, over Zenoh on loopback (issue 3)."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from simhost.experiment import EpisodePlan, learnt_index, run_episode
+from simhost.geodesic import geodesic_distance
+from simhost.occupancy import occupancy_for_robot
+from simhost.scenes import designed_scene
+from simhost.sim_body import SimBody, SimBodySettings
+from simhost.trial import TrialSpec, run_trial
+from tests.processes import body_link, controller_process, new_endpoint
+
+SCENE = designed_scene("obstacle_between")
+START = tuple(SCENE.metadata["start"])
+GOAL = tuple(SCENE.metadata["goal"])
+
+
+def plan(robot: str, variant: str, trials: int, frames: int = 500, **extra) -> EpisodePlan:
+    geodesic = geodesic_distance(occupancy_for_robot(SCENE, robot), START[:2], GOAL)
+    return EpisodePlan(
+        episode_id=f"designed-{variant}", start=START, goal=GOAL, motor=robot, geodesic_length=geodesic,
+        max_frames=frames, max_trials=trials, agent={"variant": variant},
+        success_rule="stop_within" if robot == "discrete" else "centre_within", **extra,
+    )
+
+
+def run_plans(tmp_path: Path, robot: str, plans: list[EpisodePlan], name: str) -> list[list]:
+    endpoint = new_endpoint()
+    with SimBody(SCENE, SimBodySettings(robot=robot)) as body, \
+            controller_process(endpoint, log_path=tmp_path / f"{name}.log"), body_link(endpoint) as link:
+        link.wait_for_controller()
+        return [run_episode(link, body, p) for p in plans]
+
+
+@pytest.mark.parametrize("robot", ["discrete", "velocity"])
+def test_lockstep_twice_gives_identical_trajectories(tmp_path: Path, robot: str) -> None:
+    p = plan(robot, "full", trials=2, frames=120, stop_when_learnt=False)
+    first = run_plans(tmp_path, robot, [p], "first")[0]
+    second = run_plans(tmp_path, robot, [p], "second")[0]
+    assert len(first) == len(second) == 2
+    for a, b in zip(first, second):
+        assert a.path == b.path and a.headings == b.headings
+        assert a.commands == b.commands
+        assert a.collision_points == b.collision_points
+        assert a.consolidation == b.consolidation
+    assert sum(r.collisions for r in first) > 0, "the obstacle is met, so learning is exercised"
+
+
+@pytest.mark.parametrize("robot", ["discrete", "velocity"])
+def test_learning_visible_and_a1_collides_more_than_a2(tmp_path: Path, robot: str) -> None:
+    a1, a2, full = run_plans(tmp_path, robot, [plan(robot, "A1", 1), plan(robot, "A2", 1), plan(robot, "full", 8)], robot)
+    assert a1[0].collisions > 2 * a2[0].collisions, (a1[0].collisions, a2[0].collisions)
+    learnt = full[learnt_index(full)]
+    assert learnt.collisions < full[0].collisions, [r.collisions for r in full]
+    assert (learnt.spl or 0.0) >= (full[0].spl or 0.0), [r.spl for r in full]
+    assert any(r.consolidation and r.consolidation["consolidated"] for r in full)
+
+
+def test_realtime_sim_run_without_deadline_misses(tmp_path: Path) -> None:
+    endpoint = new_endpoint()
+    with SimBody(SCENE, SimBodySettings(robot="velocity")) as body, \
+            controller_process(endpoint, timing="realtime", log_path=tmp_path / "rt.log"), body_link(endpoint) as link:
+        link.wait_for_controller()
+        records = run_episode(link, body, plan("velocity", "full", trials=1, frames=150, timing="realtime"))
+    record = records[0]
+    assert record.outcome != "aborted", record.reason
+    assert record.deadman_stops == 0
+    assert record.late_ticks <= 3, f"{record.late_ticks} late ticks of {record.frames}"
+    jitter = np.asarray(record.tick_jitter_ms)
+    assert np.median(jitter) < 5.0
+
+
+def test_deadman_stops_the_simulated_robot(tmp_path: Path) -> None:
+    endpoint = new_endpoint()
+    spec = TrialSpec(episode_id="designed-full", trial=1, start=START, goal=GOAL, max_frames=300,
+                     timing="realtime", success_rule="centre_within")
+    with SimBody(SCENE, SimBodySettings(robot="velocity")) as body, \
+            controller_process(endpoint, timing="realtime", log_path=tmp_path / "k.log") as proc, \
+            body_link(endpoint) as link:
+        link.wait_for_controller()
+        from protocol.messages import EpisodeStart
+
+        link.control(EpisodeStart(episode_id="designed-full", goal=GOAL, success_radius=0.2, max_frames=300,
+                                  motor="velocity"))
+        result: dict = {}
+        runner = threading.Thread(target=lambda: result.setdefault("r", run_trial(link, body, spec)))
+        runner.start()
+        time.sleep(1.0)
+        killed_at = time.monotonic()
+        os.kill(proc.pid, signal.SIGKILL)
+        runner.join(timeout=30)
+    record = result["r"]
+    assert record.outcome == "aborted" and "vanished" in record.reason
+    assert record.deadman_at is not None
+    assert record.deadman_at - killed_at <= 0.3, f"stop commanded {record.deadman_at - killed_at:.3f} s after the kill"
+    stamps = np.asarray(record.stamps[1:])
+    speeds = np.hypot(*np.diff(np.asarray(record.path), axis=0).T) * 30.0  # [m/s] from per-frame moves
+    assert speeds[stamps < killed_at].max() > 0.3, "it was driving before the kill"
+    # Finite wheel torque: after the stop the robot slows down frame by frame, it does not coast on.
+    stopping = speeds[stamps > record.deadman_at]
+    assert stopping.size == 0 or stopping[-1] < speeds[stamps < killed_at].max() / 2
