@@ -106,10 +106,6 @@ class ResultsLog:
     def session(self, info: dict) -> None:
         self._append(self.sessions_path, [info])
 
-    def paths_of(self, key: str) -> dict | None:
-        """The stored paths of a job (`evaluation.JobResult.paths`), or None."""
-        path = self.out / "paths" / f"{_safe_name(key)}.json"
-        return json.loads(path.read_text()) if path.exists() else None
 
 
 def read_lines(path: Path) -> list[dict]:
@@ -126,3 +122,9 @@ def read_sessions(out: Path) -> list[dict]:
 
 def read_failures(out: Path) -> list[dict]:
     return read_lines(Path(out) / "failures.jsonl")
+
+
+def read_paths(out: Path, key: str) -> dict | None:
+    """The stored paths of a job (`evaluation.JobResult.paths`), or None."""
+    path = Path(out) / "paths" / f"{_safe_name(key)}.json"
+    return json.loads(path.read_text()) if path.exists() else None

@@ -25,3 +25,26 @@ def wait_until(predicate, timeout: float = 5.0, interval: float = 0.02) -> bool:
             return True
         time.sleep(interval)
     return predicate()
+
+
+def kill_controller_mid_trial(link, body, spec, proc, after_s: float = 1.0):
+    """Run `spec` in real time, SIGKILL the controller process `after_s` into it; returns the
+    trial record and the monotonic time of the kill."""
+    import os
+    import signal
+    import threading
+
+    from protocol.messages import EpisodeStart
+    from simhost.trial import run_trial
+
+    link.wait_for_controller()
+    link.control(EpisodeStart(episode_id=spec.episode_id, goal=spec.goal, success_radius=spec.success_radius,
+                              max_frames=spec.max_frames, motor=body.motor))
+    result: dict = {}
+    runner = threading.Thread(target=lambda: result.setdefault("record", run_trial(link, body, spec)))
+    runner.start()
+    time.sleep(after_s)
+    killed_at = time.monotonic()
+    os.kill(proc.pid, signal.SIGKILL)
+    runner.join(timeout=30)
+    return result["record"], killed_at

@@ -3,10 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
-import signal
-import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +10,7 @@ import numpy as np
 from protocol.messages import EpisodeStart
 from simhost.kinematic import KinematicRobot, KinematicSettings, room_with_obstacle
 from simhost.trial import TrialSpec, run_trial
-from tests.processes import body_link, controller_process, new_endpoint
+from tests.processes import body_link, controller_process, kill_controller_mid_trial, new_endpoint
 
 GOAL = (5.0, 3.0)
 
@@ -42,19 +38,10 @@ def test_realtime_run_keeps_its_period(tmp_path: Path) -> None:
 def test_deadman_stops_robot_when_controller_is_killed(tmp_path: Path) -> None:
     endpoint = new_endpoint()
     robot = KinematicRobot(room_with_obstacle(obstacle=None), KinematicSettings(motor="velocity"))
+    spec = TrialSpec(episode_id="rt", trial=1, start=(0.5, 0.5, math.pi / 4), goal=(5.5, 5.5), max_frames=300,
+                     timing="realtime", success_rule="centre_within")
     with controller_process(endpoint, timing="realtime", log_path=tmp_path / "k.log") as proc, body_link(endpoint) as link:
-        link.wait_for_controller()
-        link.control(EpisodeStart(episode_id="rt", goal=(5.5, 5.5), success_radius=0.2, max_frames=300, motor="velocity"))
-        result = {}
-        runner = threading.Thread(target=lambda: result.setdefault("r", run_trial(link, robot, TrialSpec(
-            episode_id="rt", trial=1, start=(0.5, 0.5, math.pi / 4), goal=(5.5, 5.5), max_frames=300,
-            timing="realtime", success_rule="centre_within"))))
-        runner.start()
-        time.sleep(1.0)
-        killed_at = time.monotonic()
-        os.kill(proc.pid, signal.SIGKILL)
-        runner.join(timeout=20)
-    record = result["r"]
+        record, killed_at = kill_controller_mid_trial(link, robot, spec, proc)
     assert record.outcome == "aborted" and "vanished" in record.reason
     path = np.asarray(record.path)
     stamps = np.asarray(record.stamps)

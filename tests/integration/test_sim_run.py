@@ -3,10 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
-import signal
-import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +14,7 @@ from simhost.occupancy import occupancy_for_robot
 from simhost.scenes import designed_scene
 from simhost.sim_body import SimBody, SimBodySettings
 from simhost.trial import TrialSpec, run_trial
-from tests.processes import body_link, controller_process, new_endpoint
+from tests.processes import body_link, controller_process, kill_controller_mid_trial, new_endpoint
 
 SCENE = designed_scene("obstacle_between")
 START = tuple(SCENE.metadata["start"])
@@ -87,19 +83,7 @@ def test_deadman_stops_the_simulated_robot(tmp_path: Path) -> None:
     with SimBody(SCENE, SimBodySettings(robot="velocity")) as body, \
             controller_process(endpoint, timing="realtime", log_path=tmp_path / "k.log") as proc, \
             body_link(endpoint) as link:
-        link.wait_for_controller()
-        from protocol.messages import EpisodeStart
-
-        link.control(EpisodeStart(episode_id="designed-full", goal=GOAL, success_radius=0.2, max_frames=300,
-                                  motor="velocity"))
-        result: dict = {}
-        runner = threading.Thread(target=lambda: result.setdefault("r", run_trial(link, body, spec)))
-        runner.start()
-        time.sleep(1.0)
-        killed_at = time.monotonic()
-        os.kill(proc.pid, signal.SIGKILL)
-        runner.join(timeout=30)
-    record = result["r"]
+        record, killed_at = kill_controller_mid_trial(link, body, spec, proc)
     assert record.outcome == "aborted" and "vanished" in record.reason
     assert record.deadman_at is not None
     assert record.deadman_at - killed_at <= 0.3, f"stop commanded {record.deadman_at - killed_at:.3f} s after the kill"
