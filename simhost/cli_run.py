@@ -19,8 +19,10 @@ from simhost.experiment import EpisodePlan, run_episode
 from simhost.launch import controller_process
 from simhost.occupancy import ROBOT_SHAPES
 from simhost.report import format_table, plot_trials, trial_rows
-from simhost.scenes import scene_by_id
+from simhost.episodes import sample_episodes
+from simhost.scenes import scene_by_id, scene_from_json
 from simhost.sim_body import SimBody, SimBodySettings
+from simhost.world import robot_grid
 
 DEFAULT_EPISODE = {"discrete": 0, "velocity": 0}
 
@@ -30,6 +32,10 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--robot", choices=("discrete", "velocity"), default="discrete")
     p.add_argument("--episode", default=None, help="episode_id from the standard validation set")
     p.add_argument("--index", type=int, default=None, help="or its index in the set")
+    p.add_argument("--scene-file", type=Path, default=None,
+                   help="a scene of your own (JSON: walls, boxes, cylinders, textures, or a mesh_path);"
+                        " one episode is sampled in it with --seed")
+    p.add_argument("--seed", type=int, default=0, help="episode sampling seed for --scene-file")
     p.add_argument("--variant", choices=("full", "A1", "A2"), default="full")
     p.add_argument("--trials", type=int, default=20)
     p.add_argument("--frames", type=int, default=500, help="max frames per trial")
@@ -50,7 +56,15 @@ def plan_for(episode, robot: str, args: argparse.Namespace) -> EpisodePlan:
 
 def run(args: argparse.Namespace) -> int:
     log = logging.getLogger("simhost.run")
-    episodes = standard_dataset(args.robot)
+    if args.scene_file is not None:
+        scene = scene_from_json(args.scene_file)
+        sampled = sample_episodes(scene, robot_grid(scene, args.robot), 1, args.seed, args.robot)
+        if not sampled:
+            raise SystemExit(f"run: no episode could be sampled in {args.scene_file} for the {args.robot} robot")
+        episodes = sampled
+        args.index = 0
+    else:
+        episodes = standard_dataset(args.robot)
     if args.episode is not None:
         chosen = [e for e in episodes if e.episode_id == args.episode]
         if not chosen:
@@ -58,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         episode = chosen[0]
     else:
         episode = episodes[args.index if args.index is not None else DEFAULT_EPISODE[args.robot]]
-    scene = scene_by_id(episode.scene_id)
+    scene = scene if args.scene_file is not None else scene_by_id(episode.scene_id)
     plan = plan_for(episode, args.robot, args)
     args.out.mkdir(parents=True, exist_ok=True)
     endpoint = free_tcp_endpoint()

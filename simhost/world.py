@@ -474,3 +474,16 @@ def _grid_quad(x0: float, y0: float, x1: float, y1: float, z: float, scale: floa
             idx += [a, b, c, a, c, d] if up else [a, c, b, a, d, c]
     return verts, idx, uvs, normals
 
+
+
+def robot_grid(scene: Scene, robot: str, resolution: float = 0.05) -> OccupancyGrid:
+    """The inflated occupancy grid of `robot` ("discrete" | "velocity") in any scene: rasterised
+    from the primitives, or, for a mesh scene, found by ray casting at the robot's height."""
+    from simhost.occupancy import ROBOT_SHAPES, inflate, occupancy_for_robot
+
+    if scene.mesh_path is None:
+        return occupancy_for_robot(scene, robot, resolution)  # type: ignore[arg-type]
+    shape = ROBOT_SHAPES[robot]
+    with World(scene) as world:
+        raw = world.occupancy_by_raycast(resolution, z=shape.height)
+    return inflate(raw, shape.radius)

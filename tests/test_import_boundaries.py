@@ -43,3 +43,15 @@ def test_protocol_messages_are_plain_data() -> None:
 
 def test_simhost_never_imports_controller() -> None:
     assert "controller" not in imported_roots("simhost")
+
+
+MODEL_MODULES = ["controller.settings", "controller.vision", "controller.mushroom_body",
+                 "controller.memory_consolidation", "controller.memory_store",
+                 "controller.central_complex", "controller.agent", "controller.bench"]
+
+
+def test_model_code_needs_no_transport() -> None:
+    """The model's mathematics is usable without Zenoh (a port or a notebook needs only numpy/cv2)."""
+    code = "".join(f"import {m}\n" for m in MODEL_MODULES) + "import sys; print(' '.join(m.split('.')[0] for m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True, timeout=120)
+    assert not set(out.stdout.split()) & {"pybullet", "matplotlib", "simhost", "zenoh", "psutil"}

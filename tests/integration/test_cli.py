@@ -1,0 +1,47 @@
+"""The commands a user runs, end to end, in fresh processes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def run(*args: str, timeout: float = 240) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+
+
+def test_main_job_writes_table_json_and_picture(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    done = run("-m", "simhost", "run", "--trials", "2", "--frames", "60", "--out", str(out))
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "trial  outcome" in done.stdout
+    result = json.loads((out / "results.json").read_text())
+    assert 1 <= len(result["trials"]) <= 2
+    assert result["episode"]["scene_id"] == "val_00"
+    assert (out / "trials.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "episode val_00-000 trial 1 started" in (out / "controller.log").read_text()
+
+
+def test_run_on_a_scene_file(tmp_path: Path) -> None:
+    done = run("-m", "simhost", "run", "--scene-file", "docs/examples/obstacle_between.json", "--robot", "velocity",
+               "--trials", "1", "--frames", "40", "--out", str(tmp_path))
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert json.loads((tmp_path / "results.json").read_text())["episode"]["scene_id"] == "obstacle_between"
+
+
+def test_controller_refuses_bad_settings_naming_them() -> None:
+    done = run("-m", "controller", "--agent", '{"variant": "A3"}', timeout=60)
+    assert done.returncode == 2 and "variant" in done.stderr
+    done = run("-m", "controller", "--listen", "tcp/0.0.0.0:7447", timeout=60)
+    assert done.returncode == 2 and "not on loopback" in done.stderr
+
+
+def test_kinematic_body_against_the_controller(tmp_path: Path) -> None:
+    done = run("-m", "simhost", "kinematic", "--trials", "2", "--frames", "80", "--out", str(tmp_path))
+    assert done.returncode == 0, done.stderr[-2000:]
+    rows = json.loads((tmp_path / "results.json").read_text())
+    assert [r["trial"] for r in rows] == list(range(1, len(rows) + 1))
