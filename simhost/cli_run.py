@@ -8,6 +8,7 @@ import json
 import logging
 import platform
 import time
+from contextlib import ExitStack
 from pathlib import Path
 
 from tqdm import tqdm
@@ -40,6 +41,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--trials", type=int, default=20)
     p.add_argument("--frames", type=int, default=500, help="max frames per trial")
     p.add_argument("--timing", choices=("lockstep", "realtime"), default="lockstep")
+    p.add_argument("--connect", default=None,
+                   help="drive a controller already running there (e.g. tcp/127.0.0.1:7447) instead of starting one")
+    p.add_argument("--robot-id", default="robot0", help="namespace mbcx/<robot-id>")
     p.add_argument("--out", type=Path, default=Path("results/run"))
     p.set_defaults(handler=run)
 
@@ -77,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     endpoint = free_tcp_endpoint()
     print(f"episode {episode.episode_id} in scene {scene.scene_id}: {args.robot} robot, variant {args.variant},"
-          f" geodesic {episode.geodesic_distance:.2f} m; controller on {endpoint}")
+          f" geodesic {episode.geodesic_distance:.2f} m; controller on {args.connect or endpoint}")
     started = time.monotonic()
     bar = tqdm(total=plan.max_trials, unit="trial", desc="trials")
 
@@ -85,9 +89,12 @@ def run(args: argparse.Namespace) -> int:
         bar.update(1)
         bar.set_postfix_str(f"trial {record.spec.trial}: {record.outcome}, {record.collisions} collisions")
 
-    with SimBody(scene, SimBodySettings(robot=args.robot)) as body, \
-            controller_process(endpoint, timing=args.timing, log_path=args.out / "controller.log"):
-        with BodyLink(LinkSettings(zenoh=ZenohSettings(connect=(endpoint,)))) as link:
+    with SimBody(scene, SimBodySettings(robot=args.robot)) as body, ExitStack() as stack:
+        if args.connect is None:
+            stack.enter_context(controller_process(endpoint, robot=args.robot_id, timing=args.timing,
+                                                   log_path=args.out / "controller.log"))
+        settings = LinkSettings(robot=args.robot_id, zenoh=ZenohSettings(connect=(args.connect or endpoint,)))
+        with BodyLink(settings) as link:
             link.wait_for_controller()
             records = run_episode(link, body, plan, on_trial=on_trial, log=log)
     bar.close()

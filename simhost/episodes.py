@@ -345,15 +345,23 @@ def build_validation_set(
     if len(set(ids)) != len(ids):
         raise ValueError(f"scenes: scene ids must be unique, got {ids}")
     make_grid = grid_fn if grid_fn is not None else (lambda s: occupancy_for_robot(s, robot))
-    base, extra = divmod(n_total, len(scenes))
     episodes: list[Episode] = []
-    for i, scene in enumerate(scenes):
-        count = base + (1 if i < extra else 0)
-        if count == 0:
-            continue
-        scene_seed = int(np.random.SeedSequence([seed, i, scene.seed]).generate_state(1)[0])
-        episodes += sample_episodes(scene, make_grid(scene), count, scene_seed, robot, settings)
+    for scene, count, scene_seed in scene_shares(scenes, n_total, seed):
+        if count:
+            episodes += sample_episodes(scene, make_grid(scene), count, scene_seed, robot, settings)
     return episodes
+
+
+def scene_shares(scenes: Sequence[Scene], n_total: int, seed: int) -> list[tuple[Scene, int, int]]:
+    """(scene, episode count, sampling seed) for each scene of a dataset: scene i gets
+    n_total // len(scenes) episodes, the first n_total % len(scenes) one more, and a seed
+    derived from (seed, i, scene.seed), so one scene's share can be regenerated alone."""
+    base, extra = divmod(n_total, len(scenes))
+    return [
+        (scene, base + (1 if i < extra else 0),
+         int(np.random.SeedSequence([seed, i, scene.seed]).generate_state(1)[0]))
+        for i, scene in enumerate(scenes)
+    ]
 
 
 # ---- files --------------------------------------------------------------------------------

@@ -45,3 +45,15 @@ def test_kinematic_body_against_the_controller(tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr[-2000:]
     rows = json.loads((tmp_path / "results.json").read_text())
     assert [r["trial"] for r in rows] == list(range(1, len(rows) + 1))
+
+
+def test_body_drives_a_controller_started_separately(tmp_path: Path) -> None:
+    from simhost.launch import controller_process
+    from protocol.transport import free_tcp_endpoint
+
+    endpoint = free_tcp_endpoint()
+    with controller_process(endpoint, robot="lab1", log_path=tmp_path / "ctrl.log"):
+        done = run("-m", "simhost", "run", "--connect", endpoint, "--robot-id", "lab1", "--trials", "1",
+                   "--frames", "30", "--out", str(tmp_path / "out"))
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "mbcx/lab1" in (tmp_path / "ctrl.log").read_text()

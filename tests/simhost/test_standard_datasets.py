@@ -1,0 +1,31 @@
+"""The standard validation sets kept in the repo are what the generator makes, byte for byte."""
+
+from __future__ import annotations
+
+import pytest
+
+from simhost.cli_episodes import DATASET_SEED, EPISODES_PER_ROBOT, dataset_path, standard_dataset
+from simhost.episodes import episode_to_dict, sample_episodes, scene_shares
+from simhost.occupancy import occupancy_for_robot
+from simhost.scenes import validation_scene, validation_scene_seeds
+
+
+@pytest.mark.parametrize("robot", ["discrete", "velocity"])
+def test_standard_set_shape(robot: str) -> None:
+    episodes = standard_dataset(robot)
+    assert len(episodes) >= 100
+    assert len({e.scene_id for e in episodes}) >= 14
+    assert all(e.robot == robot and e.geodesic_distance >= 1.0 for e in episodes)
+    assert all(e.geodesic_distance / e.euclidean_distance >= 1.0 for e in episodes)
+
+
+@pytest.mark.parametrize("robot", ["discrete", "velocity"])
+@pytest.mark.parametrize("index", [0, 9])
+def test_scene_episodes_regenerate_identically(robot: str, index: int) -> None:
+    """Regenerate one scene's share exactly as `python -m simhost episodes` does (same seeds)."""
+    scenes = [validation_scene(scene_id) for scene_id in validation_scene_seeds()]
+    scene, count, seed = scene_shares(scenes, EPISODES_PER_ROBOT, DATASET_SEED)[index]
+    regenerated = sample_episodes(scene, occupancy_for_robot(scene, robot), count, seed, robot)
+    stored = [e for e in standard_dataset(robot) if e.scene_id == scene.scene_id]
+    assert [episode_to_dict(e) for e in regenerated] == [episode_to_dict(e) for e in stored]
+    assert dataset_path(robot).stat().st_size > 0
