@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     scene = scene_by_id(args.scene)
     x0, y0, x1, y1 = scene.bounds
     start = ((x0 + x1) / 2, (y0 + y1) / 2, 0.0)
-    far_goal = (x1 - 0.5, y1 - 0.5)  # not reached in the frames given: every frame is measured
+    far_goal = (x1 + 100.0, y1 + 100.0)  # outside the scene: never reached, so every frame is measured
     results: dict = {"machine": machine_info(), "scene": args.scene, "size": args.size, "robots": {}}
     for robot in ("discrete", "velocity"):
         body = measure_body(scene, robot, args.frames, args.size, start)
