@@ -103,6 +103,7 @@ class ControllerNode:
         self.episode: _Episode | None = None
         self._events: queue.SimpleQueue = queue.SimpleQueue()
         self._last_answer_at = -1e9  # [s] monotonic time of the last real-time answer
+        self._pending: tuple[bytes, int] | None = None  # real time: the newest unanswered frame
 
     # --- Zenoh callbacks: enqueue only ---------------------------------------------------------
 
@@ -142,47 +143,51 @@ class ControllerNode:
         return self.stats
 
     def _loop(self, stop: threading.Event, body: PeerPresence) -> None:
-        period = 1.0 / self.settings.rate_hz
-        realtime = self.settings.timing == "realtime"
+        tick = self._realtime_tick if self.settings.timing == "realtime" else self._lockstep_tick
         seen_body = (False, 0, 0)
         next_wait_report = time.monotonic()
-        pending_frame: tuple[bytes, int] | None = None
         while not stop.is_set():
             seen_body, next_wait_report = self._watch_body(body, seen_body, next_wait_report)
-            timeout = 0.1
-            if realtime and pending_frame is not None:
-                timeout = max(0.0, self._last_answer_at + period - time.monotonic())
-            try:
-                kind, payload, arrived_ns = self._events.get(timeout=timeout)
-            except queue.Empty:
-                kind = None
+            tick()
+
+    def _next_event(self, timeout: float) -> tuple[str, object, int] | None:
+        try:
+            return self._events.get(timeout=timeout) if timeout > 0 else self._events.get_nowait()
+        except queue.Empty:
+            return None
+
+    def _lockstep_tick(self) -> None:
+        """Every frame is answered, in arrival order, interleaved with control calls."""
+        event = self._next_event(0.1)
+        if event is None:
+            return
+        kind, payload, arrived_ns = event
+        if kind == "query":
+            self._answer_query(payload)  # type: ignore[arg-type]
+        else:
+            self._handle_frame(payload, arrived_ns)  # type: ignore[arg-type]
+
+    def _realtime_tick(self) -> None:
+        """The newest frame wins; at most one answer per period; overruns counted."""
+        period = 1.0 / self.settings.rate_hz
+        next_answer_at = self._last_answer_at + period
+        wait = 0.1 if self._pending is None else max(0.0, next_answer_at - time.monotonic())
+        event = self._next_event(wait)
+        while event is not None:  # take everything queued, so the newest frame is answered
+            kind, payload, arrived_ns = event
             if kind == "query":
-                self._answer_query(payload)
-            elif kind == "frame":
-                if not realtime:
-                    self._handle_frame(payload, arrived_ns)
-                    continue
-                if pending_frame is not None:
+                self._answer_query(payload)  # type: ignore[arg-type]
+            else:
+                if self._pending is not None:
                     self.stats.frames_replaced += 1
-                pending_frame = (payload, arrived_ns)
-            if realtime and pending_frame is not None:
-                # Take everything already queued first, so the newest frame is the one answered.
-                while True:
-                    try:
-                        kind, payload, arrived_ns = self._events.get_nowait()
-                    except queue.Empty:
-                        break
-                    if kind == "query":
-                        self._answer_query(payload)
-                    else:
-                        self.stats.frames_replaced += 1
-                        pending_frame = (payload, arrived_ns)
-                if time.monotonic() >= self._last_answer_at + period:
-                    self._last_answer_at = time.monotonic()
-                    self._handle_frame(*pending_frame)
-                    pending_frame = None
-                    if time.monotonic() - self._last_answer_at > period:
-                        self.stats.overruns += 1
+                self._pending = (payload, arrived_ns)  # type: ignore[assignment]
+            event = self._next_event(0.0)
+        if self._pending is not None and time.monotonic() >= self._last_answer_at + period:
+            started = self._last_answer_at = time.monotonic()
+            self._handle_frame(*self._pending)
+            self._pending = None
+            if time.monotonic() - started > period:
+                self.stats.overruns += 1
 
     def _watch_body(
         self, body: PeerPresence, seen: tuple[bool, int, int], next_report: float

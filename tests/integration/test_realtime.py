@@ -49,3 +49,42 @@ def test_deadman_stops_robot_when_controller_is_killed(tmp_path: Path) -> None:
     last_move = stamps[1:][moving].max()
     assert last_move - killed_at <= 0.3, f"robot still moved {last_move - killed_at:.3f} s after the kill"
     assert moving[: int(0.5 * 30)].any(), "it was driving before the kill"
+
+
+def test_realtime_controller_answers_newest_frame_at_its_rate(tmp_path: Path) -> None:
+    """A body streaming at ~150 Hz: the 30 Hz controller answers about 30 frames a second, each
+    answer for a recent frame, and counts the frames it replaced (telemetry)."""
+    import time
+
+    from protocol.codec import decode
+    from protocol.messages import Command, Telemetry, TrialStart
+    from simhost.trial import _frame
+
+    endpoint = new_endpoint()
+    robot = KinematicRobot(room_with_obstacle(), KinematicSettings(motor="velocity"))
+    commands: list[Command] = []
+    telemetry: list[Telemetry] = []
+    with controller_process(endpoint, timing="realtime", log_path=tmp_path / "r.log"), body_link(endpoint) as link:
+        link.wait_for_controller()
+        link.control(EpisodeStart(episode_id="rt", goal=GOAL, success_radius=0.2, max_frames=1000, motor="velocity"))
+        link.control(TrialStart(episode_id="rt", trial=1))
+        s = link._session
+        taps = [s.declare_subscriber(link.keys.cmd, lambda m: commands.append(decode(m.payload.to_bytes(), Command))),
+                s.declare_subscriber(link.keys.telemetry, lambda m: telemetry.append(decode(m.payload.to_bytes(), Telemetry)))]
+        robot.reset(1.0, 1.0, 0.0)
+        sensed = robot.sense()
+        started = time.monotonic()
+        seq = 0
+        while time.monotonic() - started < 2.0:
+            link.publish(_frame(seq, time.monotonic() - started, -1, sensed))
+            seq += 1
+            time.sleep(1 / 150)
+        time.sleep(0.2)
+        for tap in taps:
+            tap.undeclare()
+    elapsed = 2.0
+    assert seq > 200
+    assert 0.5 * 30 * elapsed <= len(commands) <= 1.2 * 30 * elapsed + 2, len(commands)
+    assert telemetry and telemetry[-1].frames_replaced >= seq - len(commands) - 10
+    seqs = [c.seq for c in commands]
+    assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs), "answers move forward, one per frame"
