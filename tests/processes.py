@@ -10,7 +10,8 @@ from simhost.launch import controller_process  # noqa: F401  (re-exported for th
 
 
 def body_link(endpoint: str, robot: str = "robot0", **overrides) -> BodyLink:
-    settings = LinkSettings(robot=robot, zenoh=ZenohSettings(connect=(endpoint,)), wait_controller_s=30.0, **overrides)
+    settings = LinkSettings(**{"robot": robot, "zenoh": ZenohSettings(connect=(endpoint,)), "wait_controller_s": 30.0,
+                               **overrides})
     return BodyLink(settings)
 
 
