@@ -13,10 +13,14 @@ def main(argv: list[str] | None = None) -> int:
     commands = parser.add_subparsers(dest="command", required=True)
 
     from simhost import cli_episodes, cli_kinematic, cli_run
+    from simhost import cli_bench, cli_report, cli_sweep
 
     cli_run.add_parser(commands)
     cli_episodes.add_parser(commands)
     cli_kinematic.add_parser(commands)
+    cli_bench.add_parser(commands)
+    cli_sweep.add_parser(commands)
+    cli_report.add_parser(commands)
     from simhost import cli_bench_speed
 
     cli_bench_speed.add_parser(commands)

@@ -60,7 +60,7 @@ def run_episode(
         records.append(record)
         if on_trial is not None:
             on_trial(record)
-        if record.outcome == "aborted":
+        if record.link_error:  # the controller failed; a stop outside the goal is only a failed trial
             log.error("episode %s trial %d aborted: %s", plan.episode_id, trial, record.reason)
             break
         finished = bool(record.consolidation and record.consolidation["learning_finished"])

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from tqdm import tqdm
 
 from simhost.evaluation import EpisodeJob, JobResult
-from simhost.machine import machine_info
+from protocol.host_facts import machine_info
 from simhost.results_log import ResultsLog
 from simhost.workers import PoolSettings, WorkerPool
 
@@ -38,12 +38,13 @@ class RunStats:
         return self.frames / self.trial_wall_s if self.trial_wall_s > 0 else None
 
 
-def run_pending(jobs: list[EpisodeJob], results: ResultsLog, pool: PoolSettings, desc: str = "episodes") -> RunStats:
+def run_pending(jobs: list[EpisodeJob], results: ResultsLog, pool: PoolSettings, desc: str = "episodes",
+                unit: str = "episode") -> RunStats:
     """Run the jobs of `jobs` not yet in `results`; append each as it finishes."""
     todo = [j for j in jobs if j.key not in results.finished]
     stats = RunStats(jobs=len(jobs), skipped=len(jobs) - len(todo))
     started = time.monotonic()
-    bar = tqdm(total=len(jobs), initial=stats.skipped, unit="episode", desc=desc, smoothing=0.1)
+    bar = tqdm(total=len(jobs), initial=stats.skipped, unit=unit, desc=desc, smoothing=0.1)
 
     def on_done(result: JobResult) -> None:
         results.record(result)

@@ -1,0 +1,142 @@
+"""Summary arithmetic on hand-made trial lines (issue 4): which trial stands for each variant
+(learnt, CP, OL), hard episodes, means, the JSON shape, tables, the sweep table, the sweep's
+episode rule."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from types import SimpleNamespace
+
+import pytest
+
+from simhost.experiment import learnt_index
+from simhost.summary import (VARIANTS, best_spl_index, bench_summary, csv_table, episode_summaries,
+                             learning_trials, load_paper, markdown_tables, sweep_markdown, sweep_summary)
+from simhost.sweep import default_episode
+
+
+def run_lines(key: str, robot: str, variant: str, spls: list[float], collisions: list[int],
+              finished_last: bool = False) -> list[dict]:
+    lines = []
+    for i, (s, c) in enumerate(zip(spls, collisions), start=1):
+        lines.append({"key": key, "kind": "bench", "robot": robot, "episode": key.split("/")[1], "variant": variant,
+                      "trial": i, "success": s > 0, "spl": s, "collisions": c, "max_trials": 20,
+                      "learning_finished": finished_last and i == len(spls)})
+    return lines
+
+
+def two_episodes() -> list[dict]:
+    # E1: A1 fails (hard). full: SPL 0.3, 0.6, 0.5, 0.7 → learnt = trial 2 (before the first drop).
+    # OL: 0.2, 0.8, 0.8, 0.4 → CP = trial 2 (best, ties to the earlier), OL = trial 4.
+    e1 = (run_lines("discrete/E1", "discrete", "A1", [0.0], [100])
+          + run_lines("discrete/E1", "discrete", "A2", [0.5], [10])
+          + run_lines("discrete/E1", "discrete", "full", [0.3, 0.6, 0.5, 0.7], [8, 4, 6, 2], finished_last=True)
+          + run_lines("discrete/E1", "discrete", "OL", [0.2, 0.8, 0.8, 0.4], [9, 3, 1, 5]))
+    # E2: A1 succeeds (not hard). full: 0, 0 → no drop → learnt = the last; OL all 0 → CP = trial 1.
+    e2 = (run_lines("discrete/E2", "discrete", "A1", [0.9], [20])
+          + run_lines("discrete/E2", "discrete", "A2", [0.0], [30])
+          + run_lines("discrete/E2", "discrete", "full", [0.0, 0.0], [7, 5])
+          + run_lines("discrete/E2", "discrete", "OL", [0.0, 0.0, 0.0], [4, 2, 3]))
+    return e1 + e2
+
+
+def test_learnt_cp_and_ol_picks() -> None:
+    e1, e2 = episode_summaries(two_episodes())
+    assert (e1.learnt_trial, e1.cp_trial, e1.picks["OL"]["trial"]) == (2, 2, 4)
+    assert (e2.learnt_trial, e2.cp_trial, e2.picks["OL"]["trial"]) == (2, 1, 3)
+    assert e1.picks["first"]["spl"] == 0.3 and e1.picks["learnt"]["spl"] == 0.6 and e1.picks["CP"]["spl"] == 0.8
+    assert e1.hard and not e2.hard
+    assert (e1.full_trials, e1.learning_ended) == (4, True)
+    assert (e2.full_trials, e2.learning_ended) == (2, False)
+
+
+def test_learnt_agrees_with_experiment_learnt_index() -> None:
+    for spls in ([0.3, 0.6, 0.5, 0.7], [0.0, 0.0], [0.5], [0.9, 0.1], [0.1, 0.2, 0.3]):
+        lines = run_lines("velocity/E", "velocity", "full", spls, [0] * len(spls))
+        lines += run_lines("velocity/E", "velocity", "A1", [0.0], [0]) + run_lines("velocity/E", "velocity", "A2", [0.0], [0])
+        lines += run_lines("velocity/E", "velocity", "OL", spls, [0] * len(spls))
+        (e,) = episode_summaries(lines)
+        assert e.learnt_trial - 1 == learnt_index([SimpleNamespace(spl=s) for s in spls])
+
+
+def test_best_spl_ties_to_the_earliest() -> None:
+    assert best_spl_index([0.0, 0.0]) == 0
+    assert best_spl_index([0.1, 0.4, 0.4, 0.2]) == 1
+
+
+def test_means_hard_subset_and_json_shape() -> None:
+    s = bench_summary(two_episodes())
+    assert set(s) == {"discrete"}
+    assert set(s["discrete"]) == set(VARIANTS) | {"hard"}
+    assert set(s["discrete"]["hard"]) == set(VARIANTS)
+    for table in (s["discrete"], s["discrete"]["hard"]):
+        for v in VARIANTS:
+            assert set(table[v]) == {"SR", "SPL", "collisions", "n"}
+    d = s["discrete"]
+    assert d["A1"] == {"SR": 0.5, "SPL": 0.45, "collisions": 60.0, "n": 2}
+    assert d["learnt"] == {"SR": 0.5, "SPL": 0.3, "collisions": 4.5, "n": 2}  # E1 trial 2, E2 trial 2
+    assert d["CP"] == {"SR": 0.5, "SPL": 0.4, "collisions": 3.5, "n": 2}  # E1 trial 2, E2 trial 1
+    assert d["OL"] == {"SR": 0.5, "SPL": 0.2, "collisions": 4.0, "n": 2}
+    assert d["first"] == {"SR": 0.5, "SPL": 0.15, "collisions": 7.5, "n": 2}
+    assert d["hard"]["A1"] == {"SR": 0.0, "SPL": 0.0, "collisions": 100.0, "n": 1}
+    assert d["hard"]["learnt"]["SPL"] == 0.6
+    json.dumps(s)  # JSON-ready
+
+
+def test_learning_trials_histogram_data() -> None:
+    t = learning_trials(two_episodes())
+    assert t == {"discrete": {"trials": [4, 2], "ended_by_learning": 1, "n": 2, "mean": 3.0}}
+
+
+def test_missing_run_is_an_error() -> None:
+    lines = [line for line in two_episodes() if not (line["key"] == "discrete/E2" and line["variant"] == "OL")]
+    with pytest.raises(ValueError, match=r"discrete/E2: expected runs .* missing \['OL'\]"):
+        bench_summary(lines)
+
+
+def test_tables_carry_the_papers_figures() -> None:
+    paper = {"tables": {"habitat_93_episodes": {"A1": {"SR": 0.28, "SPL": 0.265, "collisions": 354.9}}},
+             "paper_text": {"trials_to_end_learning_mean": {"habitat": 4.5}}}
+    s = bench_summary(two_episodes())
+    md = markdown_tables(s, paper, learning_trials(two_episodes()))
+    assert "| A1 | 0.500 | 0.450 | 60.0 | 0.280 | 0.265 | 354.9 | 0.000 | 0.000 | 100.0 |" in md
+    assert "mean 3.00 over 2 episodes, 1 ended because learning finished (paper: mean 4.5)" in md
+    rows = list(csv.DictReader(io.StringIO(csv_table(s, paper))))
+    assert len(rows) == 2 * len(VARIANTS)
+    a1 = next(r for r in rows if r["episodes"] == "all" and r["variant"] == "A1")
+    assert (a1["SR"], a1["paper_SR"]) == ("0.5", "0.28")
+
+
+def test_paper_results_file_is_read_at_run_time() -> None:
+    paper = load_paper(None)
+    if paper is None:
+        pytest.skip("../shared/reference/paper_results.json is not on this machine")
+    assert paper["tables"]["habitat_93_episodes"]["learnt"]["SR"] == pytest.approx(0.925)
+
+
+def test_sweep_summary_and_table() -> None:
+    lines = []
+    for sigma, bias, variant, outcomes in ((0.0, -0.3, "full", [1, 1, 0, 1]), (0.0, -0.3, "A2", [0, 0, 0, 0]),
+                                           (0.5, 0.3, "full", [1, 0, 0, 0]), (0.5, 0.3, "A2", [1, 1, 0, 0])):
+        for i, ok in enumerate(outcomes, start=1):
+            lines.append({"kind": "sweep", "sigma_omega": sigma, "bias_omega": bias, "variant": variant, "trial": i,
+                          "success": bool(ok), "spl": 0.5 * ok, "collisions": 2})
+    rows = sweep_summary(lines)
+    at = {(r["sigma_omega"], r["bias_omega"], r["variant"]): r for r in rows}
+    assert at[(0.0, -0.3, "full")] == {"sigma_omega": 0.0, "bias_omega": -0.3, "variant": "full",
+                                       "SR": 0.75, "SPL": 0.375, "collisions": 2.0, "n": 4}
+    assert at[(0.5, 0.3, "A2")]["SR"] == 0.5
+    md = sweep_markdown(rows)
+    assert "| 0 | 0.75 / 0.00 | – / – |" in md
+
+
+def test_sweep_episode_rule_uses_geometry_only() -> None:
+    def ep(i, euclid, geo, robot="velocity"):
+        return SimpleNamespace(episode_id=f"e{i}", robot=robot, euclidean_distance=euclid, geodesic_distance=geo)
+
+    episodes = [ep(0, 5.39, 5.40), ep(1, 5.2, 6.0), ep(2, 5.6, 6.5), ep(3, 5.39, 7.0, robot="discrete")]
+    assert default_episode(episodes).episode_id == "e1"  # e0 is nearly straight, e3 the wrong robot
+    with pytest.raises(ValueError, match="no velocity-robot episode"):
+        default_episode([ep(0, 5.0, 5.0)])
