@@ -37,7 +37,9 @@ def main(argv: list[str] | None = None) -> int:
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")
     try:
         zenoh_settings = ZenohSettings(
-            listen=tuple(args.listen) if args.listen is not None else ("tcp/127.0.0.1:7447",),
+            # The default endpoint applies only without a config file, whose own endpoints stand.
+            listen=tuple(args.listen) if args.listen is not None else (
+                () if args.zenoh_config else ("tcp/127.0.0.1:7447",)),
             connect=tuple(args.connect), config_file=args.zenoh_config, allow_remote=args.allow_remote,
         )
         settings = NodeSettings(

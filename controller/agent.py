@@ -92,6 +92,9 @@ class Agent:
         self._beta = s.phi_lowpass
         self._profile = s.escape_profile
         self._turn = math.radians(s.discrete_turn_deg)
+        self._filter_actions = s.discrete_action_filter == "published"
+        self._last_action: str | None = None  # for the published action filter
+        self._action_run = 0
         # episode
         self._motor: str | None = None
         self._goal = (0.0, 0.0)
@@ -145,6 +148,7 @@ class Agent:
         self._t = -1
         self._phi = 0.0
         self._escape = None
+        self._last_action, self._action_run = None, 0
         self._mb.reset_history()
 
     def end_trial(
@@ -229,6 +233,10 @@ class Agent:
             action = None
         else:
             action = cx.motor_discrete(dsigma, self._turn)
+            if self._filter_actions:
+                action = cx.filter_discrete_action(action, self._last_action, self._action_run)
+                self._action_run = self._action_run + 1 if action == self._last_action else 1
+                self._last_action = action
             linear, angular = _DISCRETE_COMMAND[action]
 
         learned = (0, 0)

@@ -150,3 +150,21 @@ def motor_velocity(delta_sigma: float) -> tuple[float, float]:
     The paper writes −sin for iGibson's clockwise-positive convention; ours is CCW.
     """
     return math.cos(delta_sigma), math.sin(delta_sigma)
+
+
+TURNS = ("left", "right")
+
+
+def filter_discrete_action(action: str, last: str | None, run: int, max_run: int = 9) -> str:
+    """The published code's discrete action filter (not in the paper; a named option).
+
+    A turn that reverses the previous action's turn becomes "forward", and after `max_run`
+    identical turns in a row the next one becomes "forward": in a deterministic discrete
+    simulator the MB modulation can otherwise lock the robot into turning left, right, left…
+    (docs/investigation/README.md). `last` is the previous action taken, `run` how many times in
+    a row it was taken.
+    """
+    if action in TURNS and last in TURNS:
+        if action != last or run >= max_run:
+            return "forward"
+    return action

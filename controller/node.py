@@ -5,9 +5,10 @@ thread owns the agent, decodes, steps, publishes and answers control queries, in
 
 - Lockstep: every frame is answered, in order. A frame that arrives again with the seq just
   answered (the body resent it) gets the cached command again; the agent is never stepped twice.
-- Real time: the newest frame wins. The loop answers a frame as soon as it arrives, at most once
-  per period of `rate_hz`; frames that arrived meanwhile are replaced and counted; a step longer
-  than the period counts as an overrun. Publishing never blocks (congestion control DROP).
+- Real time: the newest frame wins. The loop answers a frame as soon as it arrives, on average at
+  most `rate_hz` times a second (a token bucket); frames that arrived meanwhile are replaced and
+  counted; a step longer than the period counts as an overrun. Publishing never blocks
+  (congestion control DROP).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import numpy as np
 import zenoh
 
 from controller.agent import Agent, Observation
-from controller.rejects import RejectCounter
+from protocol.rejects import RejectCounter
 from controller.settings import AgentSettings
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
@@ -102,7 +103,8 @@ class ControllerNode:
         self.agent_settings: AgentSettings | None = None
         self.episode: _Episode | None = None
         self._events: queue.SimpleQueue = queue.SimpleQueue()
-        self._last_answer_at = -1e9  # [s] monotonic time of the last real-time answer
+        self._tokens = 2.0  # real time: answers allowed now (token bucket, see _realtime_tick)
+        self._tokens_at = time.monotonic()
         self._pending: tuple[bytes, int] | None = None  # real time: the newest unanswered frame
 
     # --- Zenoh callbacks: enqueue only ---------------------------------------------------------
@@ -168,26 +170,39 @@ class ControllerNode:
             self._handle_frame(payload, arrived_ns)  # type: ignore[arg-type]
 
     def _realtime_tick(self) -> None:
-        """The newest frame wins; at most one answer per period; overruns counted."""
+        """The newest frame wins; on average at most `rate_hz` answers a second; overruns counted.
+
+        The rate is a token bucket (one token a period, at most two banked), not a fixed gap
+        after each answer: a fixed gap drifts against the body's clock and delays every frame
+        by up to a period, while the bucket answers a 30 Hz body at once despite its jitter.
+        """
         period = 1.0 / self.settings.rate_hz
-        next_answer_at = self._last_answer_at + period
-        wait = 0.1 if self._pending is None else max(0.0, next_answer_at - time.monotonic())
+        self._refill_tokens()
+        wait = 0.1 if self._pending is None else max(0.0, (1.0 - self._tokens) * period)
         event = self._next_event(wait)
         while event is not None:  # take everything queued, so the newest frame is answered
             kind, payload, arrived_ns = event
             if kind == "query":
                 self._answer_query(payload)  # type: ignore[arg-type]
+                self._pending = None  # a frame from before a control call belongs to the old trial
             else:
                 if self._pending is not None:
                     self.stats.frames_replaced += 1
                 self._pending = (payload, arrived_ns)  # type: ignore[assignment]
             event = self._next_event(0.0)
-        if self._pending is not None and time.monotonic() >= self._last_answer_at + period:
-            started = self._last_answer_at = time.monotonic()
+        self._refill_tokens()
+        if self._pending is not None and self._tokens >= 1.0:
+            self._tokens -= 1.0
+            started = time.monotonic()
             self._handle_frame(*self._pending)
             self._pending = None
             if time.monotonic() - started > period:
                 self.stats.overruns += 1
+
+    def _refill_tokens(self) -> None:
+        now = time.monotonic()
+        self._tokens = min(2.0, self._tokens + (now - self._tokens_at) * self.settings.rate_hz)
+        self._tokens_at = now
 
     def _watch_body(
         self, body: PeerPresence, seen: tuple[bool, int, int], next_report: float
@@ -317,18 +332,28 @@ class ControllerNode:
             agent_settings = AgentSettings.from_mapping(merged)
         except ValueError as exc:
             return Ack(request="episode_start", ok=False, episode_id=request.episode_id, error=f"agent: {exc}")
-        if self.agent is None or agent_settings != self.agent_settings:
+        holds_memory = self.agent is not None and agent_settings == self.agent_settings
+        path = self.settings.memory_path
+        if request.resume and not holds_memory and not (path and os.path.exists(path)):
+            return Ack(request="episode_start", ok=False, episode_id=request.episode_id,
+                       error=f"resume: no memory to resume (none held, and no memory file at {path})")
+        if not holds_memory:
             self.agent = Agent(agent_settings)  # a new arena only when the settings change
             self.agent_settings = agent_settings
-        self.agent.start_episode(request.goal, request.success_radius, request.motor)
+        assert self.agent is not None
         resumed = ""
-        if request.resume and self.settings.memory_path and os.path.exists(self.settings.memory_path):
+        if request.resume and path and os.path.exists(path):
             try:
-                self.agent.load_memory(self.settings.memory_path)
-                resumed = f", memory resumed from {self.settings.memory_path}"
+                self.agent.start_episode(request.goal, request.success_radius, request.motor)
+                self.agent.load_memory(path)
+                resumed = f", memory resumed from {path}"
             except (OSError, ValueError) as exc:
                 return Ack(request="episode_start", ok=False, episode_id=request.episode_id,
-                           error=f"memory: cannot resume from {self.settings.memory_path}: {exc}")
+                           error=f"memory: cannot resume from {path}: {exc}")
+        else:
+            self.agent.start_episode(request.goal, request.success_radius, request.motor,
+                                     reset_memory=not request.resume)
+            resumed = ", memory kept" if request.resume else ""
         self.episode = _Episode(request.episode_id, request.motor, request.max_frames)
         self.log.info(
             "episode %s: goal (%.2f, %.2f), %s motor, variant %s%s",

@@ -45,6 +45,7 @@ from typing import Any
 VARIANTS = ("full", "A1", "A2")
 CONSOLIDATION_POLICIES = ("selective", "revert", "unconditional")
 ESCAPE_PROFILES = ("paper", "published")
+ACTION_FILTERS = ("none", "published")
 MOTOR_KINDS = ("velocity", "discrete")
 
 LEFT = 0  # index of the left MBON / DAN / row of W
@@ -76,11 +77,15 @@ class AgentSettings:
     image_side: int = 33  # [px] side of the downsampled PN image
     seed: int = 0  # [1] seed of the PN→KC connectivity draw
     discrete_turn_deg: float = 10.0  # [deg] discrete robot's turn a frame (motor, τ_c formula)
+    # "none" (paper) | "published": the published Habitat code's guard against left/right loops
+    # (central_complex.filter_discrete_action); discrete motor only
+    discrete_action_filter: str = "none"
 
     def __post_init__(self) -> None:
         _check_choice("variant", self.variant, VARIANTS)
         _check_choice("consolidation", self.consolidation, CONSOLIDATION_POLICIES)
         _check_choice("escape_profile", self.escape_profile, ESCAPE_PROFILES)
+        _check_choice("discrete_action_filter", self.discrete_action_filter, ACTION_FILTERS)
         _check_bool("keep_best_checkpoint", self.keep_best_checkpoint)
         _check_int("n_pn", self.n_pn, lo=1)
         _check_int("n_kc", self.n_kc, lo=1)

@@ -125,11 +125,11 @@ def _settings_map(name: str, value: Any) -> dict | None:
         if not isinstance(key, str) or not 0 < len(key) <= 64:
             raise ProtocolError(name, f"expected setting names as strings, got {key!r}")
         if item is not None and not isinstance(item, (bool, int, float, str)):
-            raise ProtocolError(f"{name}.{key}", f"expected a scalar, got {type(item).__name__}")
+            raise ProtocolError(f"{name}.{_shown(key)}", f"expected a scalar, got {type(item).__name__}")
         if isinstance(item, float) and not math.isfinite(item):
-            raise ProtocolError(f"{name}.{key}", f"expected a finite number, got {item}")
+            raise ProtocolError(f"{name}.{_shown(key)}", f"expected a finite number, got {item}")
         if isinstance(item, str) and len(item) > 64:
-            raise ProtocolError(f"{name}.{key}", "expected at most 64 characters")
+            raise ProtocolError(f"{name}.{_shown(key)}", "expected at most 64 characters")
     return dict(value)
 
 
@@ -234,10 +234,19 @@ SCHEMAS: dict[type, dict[str, tuple[Check, bool]]] = {
 TYPE_NAMES: dict[str, type] = {name: cls for cls, name in MESSAGE_TYPES.items()}
 
 
+def _shown(name: Any) -> str:
+    """A field name from the wire as it may appear in an error, a log line or a counter key:
+    as is when a short printable str, else its repr cut to 64 characters (no control characters
+    reach a log from a hostile key)."""
+    if isinstance(name, str) and len(name) <= 64 and name.isprintable():
+        return name
+    return repr(name[:64] if isinstance(name, (str, bytes)) else name)[:80]
+
+
 def _fields_of(raw: dict, schema: dict[str, tuple[Check, bool]], prefix: str = "") -> dict:
     unknown = [k for k in raw if k not in schema]
     if unknown:
-        raise ProtocolError(f"{prefix}{unknown[0]}", "unknown field in protocol v1")
+        raise ProtocolError(f"{prefix}{_shown(unknown[0])}", "unknown field in protocol v1")
     values = {}
     for name, (check, required) in schema.items():
         if name not in raw:

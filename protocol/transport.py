@@ -90,7 +90,36 @@ def make_config(settings: ZenohSettings) -> zenoh.Config:
         config.insert_json5("listen/endpoints", json.dumps(list(settings.listen)))
     if settings.connect:
         config.insert_json5("connect/endpoints", json.dumps(list(settings.connect)))
+    if settings.config_file:
+        check_file_config(config, settings.config_file, settings.allow_remote)
     return config
+
+
+def check_file_config(config: zenoh.Config, source: str, allow_remote: bool = False) -> None:
+    """Refuse a config file that would talk to the network unless `allow_remote` (deployments).
+
+    Zenoh's defaults for keys a file leaves out are network-facing (multicast scouting and gossip
+    on, a peer listening on every interface), so without `allow_remote` a file must switch both
+    scouting kinds off explicitly and keep every endpoint on loopback. ValueError names the key.
+    """
+    if allow_remote:
+        return
+    for key in ("scouting/multicast/enabled", "scouting/gossip/enabled"):
+        if json.loads(config.get_json(key)) is not False:
+            raise ValueError(
+                f"{source}: {key}: expected false (Zenoh's default is on); set it, or pass allow_remote"
+                " (--allow-remote) for a deployment that must scout the network"
+            )
+    mode = json.loads(config.get_json("mode")) or "peer"
+    for key in ("listen/endpoints", "connect/endpoints"):
+        endpoints = json.loads(config.get_json(key)) or []
+        if isinstance(endpoints, dict):  # per-mode form: {"router": [...], "peer": [...]}
+            endpoints = endpoints.get(mode) or []
+        for endpoint in endpoints:
+            try:
+                check_endpoint(endpoint)
+            except ValueError as exc:
+                raise ValueError(f"{source}: {key}: {exc}") from None
 
 
 def open_session(settings: ZenohSettings) -> zenoh.Session:

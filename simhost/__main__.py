@@ -24,6 +24,11 @@ def main(argv: list[str] | None = None) -> int:
     from simhost import cli_bench_speed
 
     cli_bench_speed.add_parser(commands)
+    from simhost import cli_profile, cli_record, cli_replay
+
+    cli_profile.add_parser(commands)
+    cli_record.add_parser(commands)
+    cli_replay.add_parser(commands)
     args = parser.parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")

@@ -10,12 +10,14 @@ import logging
 import threading
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import zenoh
 
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
 from protocol.keys import Keys
+from protocol.rejects import RejectCounter
 from protocol.messages import Ack, Command, EpisodeStart, Frame, TrialEnd, TrialStart
 from protocol.transport import PeerPresence, ZenohSettings, declare_alive, open_session
 
@@ -65,7 +67,10 @@ class BodyLink:
         self._cond = threading.Condition()
         self._latest: Command | None = None
         self._latest_at = 0.0  # [s] monotonic arrival time of `_latest`
-        self._reject_kinds: set[str] = set()
+        self.rejects = RejectCounter(self.log)
+        # Taps see every payload sent or received: (key, payload, "out" | "in", perf_counter_ns at the
+        # event), for recording (protocol.recording) and profiling; they must not block.
+        self.taps: list[Callable[[str, bytes, str, int], None]] = []
 
     def __enter__(self) -> "BodyLink":
         self._session = open_session(self.settings.zenoh)
@@ -74,6 +79,15 @@ class BodyLink:
         self._token = declare_alive(self._session, self.keys.alive_body)
         self.controller = PeerPresence(self.keys.alive_controller).attach(self._session)
         return self
+
+    @property
+    def session(self) -> zenoh.Session:
+        """The open session (e.g. to subscribe to telemetry while profiling or recording)."""
+        return self._session
+
+    def _tap(self, key: str, payload: bytes, direction: str, t_ns: int) -> None:
+        for tap in self.taps:
+            tap(key, payload, direction, t_ns)
 
     def __exit__(self, *exc: object) -> None:
         self.controller.close()
@@ -84,15 +98,16 @@ class BodyLink:
     # --- commands ------------------------------------------------------------------------------
 
     def _on_command(self, sample: zenoh.Sample) -> None:
+        arrived_ns = time.perf_counter_ns()
+        raw = sample.payload.to_bytes()
+        if self.taps:
+            self._tap(self.keys.cmd, raw, "in", arrived_ns)
         try:
-            command = decode(sample.payload.to_bytes(), Command)
+            command = decode(raw, Command)
         except ProtocolError as exc:
             with self._cond:
                 self.stats.commands_rejected += 1
-                first = exc.field not in self._reject_kinds
-                self._reject_kinds.add(exc.field)
-            if first:
-                self.log.warning("dropped a malformed command (%s); further ones are only counted", exc)
+                self.rejects.reject("command", exc.field, str(exc))
             return
         with self._cond:
             self.stats.commands_received += 1
@@ -118,6 +133,8 @@ class BodyLink:
 
     def publish(self, frame: Frame) -> bytes:
         payload = encode(frame)
+        if self.taps:
+            self._tap(self.keys.frame, payload, "out", time.perf_counter_ns())
         self._frame_pub.put(payload)
         self.stats.frames_sent += 1
         return payload
@@ -142,6 +159,8 @@ class BodyLink:
                             f"robot {s.robot}: the controller vanished while frame {frame.seq} waited for its command"
                         )
             if attempt < s.resends:
+                if self.taps:
+                    self._tap(self.keys.frame, payload, "out", time.perf_counter_ns())
                 self._frame_pub.put(payload)
                 self.stats.frames_resent += 1
         raise LockstepTimeout(
@@ -166,13 +185,19 @@ class BodyLink:
 
     def control(self, request: EpisodeStart | TrialStart | TrialEnd) -> Ack:
         """Send a control query; the Ack, or BodyError saying what went wrong."""
+        payload = encode(request)
+        if self.taps:
+            self._tap(self.keys.control, payload, "out", time.perf_counter_ns())
         replies = self._session.get(
-            self.keys.control, payload=encode(request), timeout=self.settings.control_timeout_s
+            self.keys.control, payload=payload, timeout=self.settings.control_timeout_s
         )
         for reply in replies:
             if reply.ok is None:
                 raise BodyError(f"robot {self.settings.robot}: control call refused: {reply.err.payload.to_bytes()!r}")
-            ack = decode(reply.ok.payload.to_bytes(), Ack)
+            answer = reply.ok.payload.to_bytes()
+            if self.taps:
+                self._tap(self.keys.control, answer, "in", time.perf_counter_ns())
+            ack = decode(answer, Ack)
             if not ack.ok:
                 raise BodyError(f"robot {self.settings.robot}: {ack.request} refused: {ack.error}")
             return ack

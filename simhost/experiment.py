@@ -55,8 +55,12 @@ def run_episode(
         geodesic_length=plan.geodesic_length, timing=plan.timing,  # type: ignore[arg-type]
     )
     records: list[TrialRecord] = []
+    next_seq = 0
     for trial in range(1, plan.max_trials + 1):
-        record = run_trial(link, body, replace(spec, trial=trial))
+        # Frame seqs keep increasing over the episode, so a message of trial k that arrives late
+        # can never pass for one of trial k + 1 (the protocol allows a restart; this is safer).
+        record = run_trial(link, body, replace(spec, trial=trial), first_seq=next_seq)
+        next_seq = record.next_seq
         records.append(record)
         if on_trial is not None:
             on_trial(record)

@@ -79,6 +79,7 @@ class TrialRecord:
     tick_jitter_ms: list[float] = field(default_factory=list)
     consolidation: dict | None = None
     wall_s: float = 0.0
+    next_seq: int = 0  # the seq the next trial's first frame takes (seqs keep increasing in an episode)
     link_error: bool = False  # the trial ended because the link to the controller failed (BodyError)
 
     @property
@@ -140,6 +141,7 @@ def run_trial(link: BodyLink, body: Body, spec: TrialSpec, first_seq: int = 0) -
         record.outcome, record.reason, record.link_error = "aborted", str(exc), True
         body.step(None)  # the robot stops
     record.wall_s = time.monotonic() - started
+    record.next_seq = first_seq + record.frames + 1
     if link.controller.present:
         ack = link.control(
             TrialEnd(
@@ -210,7 +212,8 @@ def _realtime(link: BodyLink, body: Body, spec: TrialSpec, record: TrialRecord, 
             record.outcome, record.reason = "success", "centre within the success radius"
             return
         link.publish(_frame(seq + n, now - t0, applied, sensed))
-        fresh, age = link.latest_command(newer_than=applied)
+        # Commands older than this trial's first frame (a late one from the last trial) never apply.
+        fresh, age = link.latest_command(newer_than=max(applied, seq - 1))
         if fresh is not None:
             current, current_at, applied = fresh, now - age, fresh.seq
             record.commands.append((fresh.seq, fresh.action or "", fresh.linear, fresh.angular))

@@ -159,3 +159,32 @@ def test_motor_velocity():
 def test_within_radius():
     assert cx.within_radius(0.0, 0.0, 0.2, 0.0, 0.2)
     assert not cx.within_radius(0.0, 0.0, 0.2, 0.01, 0.2)
+
+
+def test_published_action_filter_breaks_left_right_loops() -> None:
+    from controller.central_complex import filter_discrete_action
+
+    def run(actions: list[str]) -> list[str]:
+        last, count, out = None, 0, []
+        for a in actions:
+            a = filter_discrete_action(a, last, count)
+            count = count + 1 if a == last else 1
+            last = a
+            out.append(a)
+        return out
+
+    # a reversal becomes forward; the next turn (after a forward) is allowed again
+    assert run(["left", "right", "left", "right"]) == ["left", "forward", "left", "forward"]
+    # nine identical turns, then the tenth becomes forward
+    assert run(["left"] * 11) == ["left"] * 9 + ["forward", "left"]
+    # forward and stop pass through
+    assert run(["forward", "stop", "right", "forward"]) == ["forward", "stop", "right", "forward"]
+
+
+def test_action_filter_is_a_setting_off_by_default() -> None:
+    from controller.settings import AgentSettings
+
+    assert AgentSettings().discrete_action_filter == "none"
+    assert AgentSettings.from_mapping({"discrete_action_filter": "published"}).discrete_action_filter == "published"
+    with pytest.raises(ValueError, match="discrete_action_filter"):
+        AgentSettings.from_mapping({"discrete_action_filter": "always"})

@@ -141,3 +141,14 @@ def test_velocity_motor_and_body_vanishing(tmp_path: Path) -> None:
             record = run_trial(link, robot, spec(2, frames=30))
             assert record.outcome != "aborted", record.reason
             assert record.consolidation is not None
+
+
+def test_resume_without_memory_is_refused(tmp_path: Path) -> None:
+    from simhost.body_link import BodyError
+
+    endpoint = new_endpoint()
+    with controller_process(endpoint, memory=tmp_path / "absent.npz", log_path=tmp_path / "f.log"), \
+            body_link(endpoint) as link:
+        with pytest.raises(BodyError, match="resume: no memory to resume"):
+            start_episode(link, resume=True)
+        start_episode(link)  # a fresh episode is fine

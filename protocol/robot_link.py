@@ -1,0 +1,289 @@
+"""A body's side of the protocol written against `protocol` alone: for robot adapters, the replay
+body and any other body that does not use the simulator host (`docs/protocol.md` §4–§5).
+
+- `RobotLink`: session, the body's liveliness token, frames out, commands in (the newest kept,
+  stale ones counted), control calls, the controller's presence. Zenoh callbacks only decode and
+  store under a lock (ZENOH_NOTES.md); the caller's loop waits.
+- `run_realtime_trial`: the real-time loop of a robot: capture and publish at `rate_hz`, apply the
+  newest command whose seq is newer than the last applied, stop the motors (deadman) when no fresh
+  command came for `deadman_s`, apply a discrete action once.
+
+Taps (`RobotLink.taps`) see every payload sent or received with its time, for recording
+(`protocol.recording`) or profiling, and never change what the link does.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import zenoh
+
+from protocol.codec import decode, encode
+from protocol.errors import ProtocolError
+from protocol.keys import Keys
+from protocol.messages import Ack, Collision, Command, EpisodeStart, Frame, TrialEnd, TrialStart
+from protocol.transport import PeerPresence, ZenohSettings, declare_alive, open_session
+
+# A tap: (key, payload, direction "out" | "in", perf_counter_ns at the event).
+Tap = Callable[[str, bytes, str, int], None]
+
+
+class LinkError(RuntimeError):
+    """The controller did not answer as the protocol requires; the message says who and what."""
+
+
+@dataclass(frozen=True)
+class RobotLinkSettings:
+    robot: str = "robot0"  # namespace mbcx/<robot>
+    zenoh: ZenohSettings = field(default_factory=lambda: ZenohSettings(connect=("tcp/127.0.0.1:7447",)))
+    control_timeout_s: float = 10.0  # [s] a control call (consolidation may save a file)
+    wait_controller_s: float = 60.0  # [s] how long to wait for the controller's token
+    command_timeout_s: float = 0.5  # [s] lockstep: resend a frame after this long without its command
+    resends: int = 10  # lockstep: resends of one frame before giving up
+
+
+@dataclass
+class RobotLinkStats:
+    frames_sent: int = 0
+    frames_resent: int = 0
+    commands_received: int = 0
+    commands_stale: int = 0  # seq older than one already received
+    commands_rejected: int = 0  # malformed, dropped
+
+
+class RobotLink:
+    """`with RobotLink(settings) as link:` opens the session and declares `<ns>/alive/body`."""
+
+    def __init__(self, settings: RobotLinkSettings = RobotLinkSettings(), log: logging.Logger | None = None) -> None:
+        self.settings = settings
+        self.keys = Keys(settings.robot)
+        self.log = log or logging.getLogger(f"robot_link[{settings.robot}]")
+        self.stats = RobotLinkStats()
+        self.taps: list[Tap] = []
+        self._cond = threading.Condition()
+        self._latest: Command | None = None
+        self._latest_at = 0.0  # [s] monotonic arrival time of `_latest`
+        self._warned: set[str] = set()
+
+    def __enter__(self) -> "RobotLink":
+        self.session = open_session(self.settings.zenoh)
+        self._frame_pub = self.session.declare_publisher(self.keys.frame, express=True)
+        self._cmd_sub = self.session.declare_subscriber(self.keys.cmd, self._on_command)
+        self._token = declare_alive(self.session, self.keys.alive_body)
+        self.controller = PeerPresence(self.keys.alive_controller).attach(self.session)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.controller.close()
+        self._token.undeclare()
+        self._cmd_sub.undeclare()
+        self.session.close()
+
+    def _tap(self, key: str, payload: bytes, direction: str, t_ns: int) -> None:
+        for tap in self.taps:
+            tap(key, payload, direction, t_ns)
+
+    # --- commands ------------------------------------------------------------------------------
+
+    def _on_command(self, sample: zenoh.Sample) -> None:
+        arrived_ns = time.perf_counter_ns()
+        payload = sample.payload.to_bytes()
+        self._tap(self.keys.cmd, payload, "in", arrived_ns)
+        try:
+            command = decode(payload, Command)
+        except ProtocolError as exc:
+            with self._cond:
+                self.stats.commands_rejected += 1
+                first = exc.field not in self._warned
+                self._warned.add(exc.field)
+            if first:
+                self.log.warning("dropped a malformed command (%s); further ones are only counted", exc)
+            return
+        with self._cond:
+            self.stats.commands_received += 1
+            if self._latest is not None and command.seq < self._latest.seq:
+                self.stats.commands_stale += 1
+                return
+            self._latest, self._latest_at = command, time.monotonic()
+            self._cond.notify_all()
+
+    def reset_commands(self) -> None:
+        """Forget received commands (a new trial restarts frame seq)."""
+        with self._cond:
+            self._latest = None
+
+    def latest_command(self, newer_than: int) -> tuple[Command | None, float]:
+        """The newest command whose seq is > `newer_than`, and its age [s] (inf when none)."""
+        with self._cond:
+            if self._latest is None or self._latest.seq <= newer_than:
+                return None, math.inf
+            return self._latest, time.monotonic() - self._latest_at
+
+    # --- frames --------------------------------------------------------------------------------
+
+    def publish(self, frame: Frame) -> bytes:
+        """Encode (validating) and publish a frame; returns the payload sent."""
+        payload = encode(frame)
+        self.publish_payload(payload)
+        return payload
+
+    def publish_payload(self, payload: bytes) -> None:
+        """Publish bytes on `<ns>/frame` as they are (resends, and fault injection in tests)."""
+        self._tap(self.keys.frame, payload, "out", time.perf_counter_ns())
+        self._frame_pub.put(payload)
+        self.stats.frames_sent += 1
+
+    def exchange(self, frame: Frame) -> Command:
+        """Lockstep: publish `frame` and wait for the command with its seq, resending the same
+        bytes when it is late; LinkError naming the robot and the frame after all resends or when
+        the controller vanishes."""
+        return self.exchange_payload(encode(frame), frame.seq)
+
+    def exchange_payload(self, payload: bytes, seq: int) -> Command:
+        """`exchange` for a frame already encoded (a replay sends the recorded bytes as they were)."""
+        self.publish_payload(payload)
+        s = self.settings
+        for attempt in range(s.resends + 1):
+            deadline = time.monotonic() + s.command_timeout_s
+            with self._cond:
+                while True:
+                    if self._latest is not None and self._latest.seq == seq:
+                        return self._latest
+                    remaining = deadline - time.monotonic()
+                    if remaining <= 0:
+                        break
+                    self._cond.wait(min(remaining, 0.05))
+                    if not self.controller.present:
+                        raise LinkError(f"robot {s.robot}: the controller vanished while frame {seq} waited")
+            if attempt < s.resends:
+                self.publish_payload(payload)
+                self.stats.frames_resent += 1
+        raise LinkError(f"robot {s.robot}: no command for frame {seq} after {s.resends} resends")
+
+    # --- control and presence ------------------------------------------------------------------
+
+    def wait_for_controller(self) -> None:
+        """Block until `<ns>/alive/controller` is seen; LinkError after `wait_controller_s`."""
+        if not self.controller.wait(True, timeout=self.settings.wait_controller_s):
+            z = self.settings.zenoh
+            raise LinkError(
+                f"robot {self.settings.robot}: no controller token on {self.keys.alive_controller} within"
+                f" {self.settings.wait_controller_s:.0f} s (connect {list(z.connect)}, listen {list(z.listen)})"
+            )
+
+    def control(self, request: EpisodeStart | TrialStart | TrialEnd, *, check_ok: bool = True) -> Ack:
+        """Send a control query and return the Ack; LinkError when refused or unanswered (with
+        `check_ok=False` a refusing Ack is returned instead of raising)."""
+        payload = encode(request)
+        self._tap(self.keys.control, payload, "out", time.perf_counter_ns())
+        replies = self.session.get(self.keys.control, payload=payload, timeout=self.settings.control_timeout_s)
+        for reply in replies:
+            if reply.ok is None:
+                raise LinkError(f"robot {self.settings.robot}: control call refused: {reply.err.payload.to_bytes()!r}")
+            answer = reply.ok.payload.to_bytes()
+            self._tap(self.keys.control, answer, "in", time.perf_counter_ns())
+            ack = decode(answer, Ack)
+            if check_ok and not ack.ok:
+                raise LinkError(f"robot {self.settings.robot}: {ack.request} refused: {ack.error}")
+            return ack
+        raise LinkError(f"robot {self.settings.robot}: no reply to {type(request).__name__} on {self.keys.control}"
+                        f" within {self.settings.control_timeout_s:.0f} s")
+
+
+# --- the real-time loop of a robot ------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Capture:
+    """What a robot measures at one tick."""
+
+    image: np.ndarray  # uint8 (h, w, 3) RGB or (h, w) mono
+    x: float  # [m] odometry, world frame
+    y: float  # [m]
+    heading: float  # [rad] CCW from +x
+    collision: Collision = field(default_factory=lambda: Collision(hit=False))
+
+
+def frame_of(seq: int, t: float, applied_seq: int, capture: Capture) -> Frame:
+    """The wire frame for one capture (heading wrapped to [-π, π])."""
+    image = np.ascontiguousarray(capture.image, dtype=np.uint8)
+    return Frame(
+        seq=seq, t=t, applied_seq=applied_seq, image=image.tobytes(), w=int(image.shape[1]), h=int(image.shape[0]),
+        encoding="rgb8" if image.ndim == 3 else "mono8", x=float(capture.x), y=float(capture.y),
+        heading=float(math.remainder(capture.heading, math.tau)), collision=capture.collision,
+    )
+
+
+@dataclass
+class RealtimeResult:
+    frames: int = 0
+    applied: int = -1  # seq of the last command applied
+    commands_applied: int = 0
+    deadman_stops: int = 0  # times the motors were stopped for want of a fresh command
+    late_ticks: int = 0  # ticks that started more than one period late
+    tick_lateness_ms: list[float] = field(default_factory=list)
+    ended_by: str = "max_frames"  # "max_frames" | "stop" | "controller_vanished" | "should_stop"
+
+
+def run_realtime_trial(
+    link: RobotLink,
+    capture: Callable[[], Capture],
+    drive: Callable[[Command | None], None],
+    max_frames: int,
+    rate_hz: float = 30.0,
+    deadman_s: float = 0.2,
+    should_stop: Callable[[], bool] | None = None,
+) -> RealtimeResult:
+    """One trial in real time (`docs/protocol.md` §4). `capture()` reads the sensors; `drive(c)`
+    sets the motors (None: stop). Returns when `max_frames` were published, when the controller
+    sends `stop`, when `should_stop()` is true, or at once when the controller vanishes (motors
+    stopped). Frame seq starts at 0: call after the `trial_start` reply."""
+    if not 0 < rate_hz <= 1000:
+        raise ValueError(f"rate_hz: expected 0 < rate_hz <= 1000, got {rate_hz}")
+    result = RealtimeResult()
+    period = 1.0 / rate_hz
+    link.reset_commands()
+    current: Command | None = None
+    current_at = -math.inf  # [s] monotonic arrival time of `current`
+    t0 = time.monotonic()
+    for n in range(max_frames):
+        tick = t0 + n * period
+        now = time.monotonic()
+        if now < tick:
+            time.sleep(tick - now)
+        now = time.monotonic()
+        result.tick_lateness_ms.append((now - tick) * 1e3)
+        if now - tick > period:
+            result.late_ticks += 1
+        if should_stop is not None and should_stop():
+            result.ended_by = "should_stop"
+            break
+        link.publish(frame_of(n, now - t0, result.applied, capture()))
+        result.frames += 1
+        fresh, age = link.latest_command(newer_than=result.applied)
+        if fresh is not None:
+            current, current_at, result.applied = fresh, now - age, fresh.seq
+            result.commands_applied += 1
+            if fresh.action == "stop":
+                drive(None)
+                result.ended_by = "stop"
+                return result
+        if now - current_at > deadman_s:
+            if current is not None:
+                result.deadman_stops += 1
+            current = None
+            if not link.controller.present:
+                drive(None)
+                result.ended_by = "controller_vanished"
+                return result
+        drive(current)
+        if current is not None and current.mode == "discrete":
+            current = None  # a discrete action is applied once
+    drive(None)
+    return result
