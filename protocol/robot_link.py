@@ -27,6 +27,7 @@ import zenoh
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
 from protocol.keys import Keys
+from protocol.rejects import RejectCounter
 from protocol.messages import Ack, Collision, Command, EpisodeStart, Frame, TrialEnd, TrialStart
 from protocol.transport import PeerPresence, ZenohSettings, declare_alive, open_session
 
@@ -38,6 +39,14 @@ class LinkError(RuntimeError):
     """The controller did not answer as the protocol requires; the message says who and what."""
 
 
+class ControllerVanished(LinkError):
+    """The controller's liveliness token disappeared (it died or was stopped)."""
+
+
+class LockstepTimeout(LinkError):
+    """No command for a frame after all resends."""
+
+
 @dataclass(frozen=True)
 class RobotLinkSettings:
     robot: str = "robot0"  # namespace mbcx/<robot>
@@ -46,6 +55,7 @@ class RobotLinkSettings:
     wait_controller_s: float = 60.0  # [s] how long to wait for the controller's token
     command_timeout_s: float = 0.5  # [s] lockstep: resend a frame after this long without its command
     resends: int = 10  # lockstep: resends of one frame before giving up
+    wait_report_s: float = 5.0  # [s] how often to say what it waits for
 
 
 @dataclass
@@ -69,7 +79,7 @@ class RobotLink:
         self._cond = threading.Condition()
         self._latest: Command | None = None
         self._latest_at = 0.0  # [s] monotonic arrival time of `_latest`
-        self._warned: set[str] = set()
+        self.rejects = RejectCounter(self.log)
 
     def __enter__(self) -> "RobotLink":
         self.session = open_session(self.settings.zenoh)
@@ -100,10 +110,7 @@ class RobotLink:
         except ProtocolError as exc:
             with self._cond:
                 self.stats.commands_rejected += 1
-                first = exc.field not in self._warned
-                self._warned.add(exc.field)
-            if first:
-                self.log.warning("dropped a malformed command (%s); further ones are only counted", exc)
+                self.rejects.reject("command", exc.field, str(exc))
             return
         with self._cond:
             self.stats.commands_received += 1
@@ -134,10 +141,14 @@ class RobotLink:
         return payload
 
     def publish_payload(self, payload: bytes) -> None:
-        """Publish bytes on `<ns>/frame` as they are (resends, and fault injection in tests)."""
+        """Publish a new frame's bytes on `<ns>/frame` as they are (a replay's recorded bytes,
+        fault injection in tests)."""
+        self._put_frame(payload)
+        self.stats.frames_sent += 1
+
+    def _put_frame(self, payload: bytes) -> None:
         self._tap(self.keys.frame, payload, "out", time.perf_counter_ns())
         self._frame_pub.put(payload)
-        self.stats.frames_sent += 1
 
     def exchange(self, frame: Frame) -> Command:
         """Lockstep: publish `frame` and wait for the command with its seq, resending the same
@@ -160,22 +171,32 @@ class RobotLink:
                         break
                     self._cond.wait(min(remaining, 0.05))
                     if not self.controller.present:
-                        raise LinkError(f"robot {s.robot}: the controller vanished while frame {seq} waited")
+                        raise ControllerVanished(
+                            f"robot {s.robot}: the controller vanished while frame {seq} waited for its command"
+                        )
             if attempt < s.resends:
-                self.publish_payload(payload)
+                self._put_frame(payload)  # the same frame again: counted as a resend, not a frame
                 self.stats.frames_resent += 1
-        raise LinkError(f"robot {s.robot}: no command for frame {seq} after {s.resends} resends")
+        raise LockstepTimeout(
+            f"robot {s.robot}: no command for frame {seq} after {s.resends} resends"
+            f" ({(s.resends + 1) * s.command_timeout_s:.1f} s)"
+        )
 
     # --- control and presence ------------------------------------------------------------------
 
     def wait_for_controller(self) -> None:
-        """Block until `<ns>/alive/controller` is seen; LinkError after `wait_controller_s`."""
-        if not self.controller.wait(True, timeout=self.settings.wait_controller_s):
-            z = self.settings.zenoh
-            raise LinkError(
-                f"robot {self.settings.robot}: no controller token on {self.keys.alive_controller} within"
-                f" {self.settings.wait_controller_s:.0f} s (connect {list(z.connect)}, listen {list(z.listen)})"
-            )
+        """Block until `<ns>/alive/controller` is seen, saying every `wait_report_s` what it waits
+        for and where; LinkError after `wait_controller_s`."""
+        s, z = self.settings, self.settings.zenoh
+        give_up = time.monotonic() + s.wait_controller_s
+        while not self.controller.wait(True, timeout=min(s.wait_report_s, max(0.0, give_up - time.monotonic()))):
+            if time.monotonic() >= give_up:
+                raise LinkError(
+                    f"robot {s.robot}: no controller appeared on {self.keys.alive_controller} within"
+                    f" {s.wait_controller_s:.0f} s (connect {list(z.connect)}, listen {list(z.listen)})"
+                )
+            self.log.info("waiting for the controller: no liveliness token on %s yet (connect %s, listen %s)",
+                          self.keys.alive_controller, list(z.connect), list(z.listen))
 
     def control(self, request: EpisodeStart | TrialStart | TrialEnd, *, check_ok: bool = True) -> Ack:
         """Send a control query and return the Ack; LinkError when refused or unanswered (with

@@ -145,7 +145,7 @@ class ChaosRelay:
 
     def run(self, stop: threading.Event) -> RelayCounts:
         with open_session(self.zenoh_settings) as session:
-            self._session = session
+            self.session = session
             self._pubs = {
                 "frame": session.declare_publisher(self.ctrl.frame, congestion_control=zenoh.CongestionControl.BLOCK),
                 "cmd": session.declare_publisher(self.body.cmd, congestion_control=zenoh.CongestionControl.BLOCK),
@@ -247,7 +247,7 @@ class ChaosRelay:
         self.counts.presence_events += 1
         key = self.ctrl.alive_body if side == "body" else self.body.alive_controller
         if present and key not in self._tokens:
-            self._tokens[key] = declare_alive(self._session, key)
+            self._tokens[key] = declare_alive(self.session, key)
         elif not present and key in self._tokens:
             self._tokens.pop(key).undeclare()
         self.log.info("%s %s: %s", side, "present" if present else "vanished", key)
@@ -264,7 +264,7 @@ class ChaosRelay:
             time.sleep(c.control_delay_ms / 1000.0)
             self._max_sent.clear()  # a trial may restart seq: order is measured within a trial
             replied = False
-            for reply in self._session.get(self.ctrl.control, payload=payload, timeout=c.control_timeout_s):
+            for reply in self.session.get(self.ctrl.control, payload=payload, timeout=c.control_timeout_s):
                 if reply.ok is not None:
                     query.reply(self.body.control, reply.ok.payload.to_bytes())
                     self.counts.control_replies += 1

@@ -74,7 +74,7 @@ def test_duplicate_frame_answered_from_cache(tmp_path: Path) -> None:
     with controller_process(endpoint, log_path=tmp_path / "c.log"), body_link(endpoint) as link:
         start_episode(link)
         link.control(TrialStart(episode_id="ep0", trial=1))
-        tap = link._session.declare_subscriber(link.keys.cmd, lambda s: received.append(s.payload.to_bytes()))
+        tap = link.session.declare_subscriber(link.keys.cmd, lambda s: received.append(s.payload.to_bytes()))
         robot.reset(*START)
         commands = []
         for seq in range(40):
@@ -85,12 +85,14 @@ def test_duplicate_frame_answered_from_cache(tmp_path: Path) -> None:
                 link.publish(frame)
                 assert wait_until(lambda: sum(decode(r).seq == seq for r in received) >= 2)
             robot.step(command)
-        tap.undeclare()
-        # Stale frames (seq going back) are dropped, not answered.
-        before = len(received)
+        # Stale frames (seq going back) are dropped, not answered; a good frame after them is.
+        assert wait_until(lambda: len(received) == 40 + 4)
         link.publish(_frame(3, 2.0, 2, robot.sense()))
         time.sleep(0.3)
-        assert len(received) == before
+        assert len(received) == 44, "no answer to a frame whose seq went back"
+        assert link.exchange(_frame(40, 2.0, 39, robot.sense())).seq == 40
+        tap.undeclare()
+        received = [r for r in received if decode(r).seq < 40]
     by_seq: dict[int, list[Command]] = {}
     for raw in received:
         c = decode(raw, Command)
@@ -109,11 +111,11 @@ def test_malformed_input_dropped_and_counted(tmp_path: Path) -> None:
         start_episode(link)
         link.control(TrialStart(episode_id="ep0", trial=1))
         robot.reset(*START)
-        pub = link._session.declare_publisher(link.keys.frame)
+        pub = link.session.declare_publisher(link.keys.frame)
         for bad in (b"\x00garbage", encode(Command(seq=1, mode="velocity")), b"\x81\xa1v\x02"):
             pub.put(bad)
         # A refused control request gets an error reply naming the field.
-        replies = list(link._session.get(link.keys.control, payload=b"\x81\xa1v\x01", timeout=5))
+        replies = list(link.session.get(link.keys.control, payload=b"\x81\xa1v\x01", timeout=5))
         assert replies and replies[0].err is not None and b"type" in replies[0].err.payload.to_bytes()
         # The controller still answers good frames.
         command = link.exchange(_frame(0, 0.0, -1, robot.sense()))

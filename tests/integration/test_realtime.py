@@ -68,7 +68,7 @@ def test_realtime_controller_answers_newest_frame_at_its_rate(tmp_path: Path) ->
         link.wait_for_controller()
         link.control(EpisodeStart(episode_id="rt", goal=GOAL, success_radius=0.2, max_frames=1000, motor="velocity"))
         link.control(TrialStart(episode_id="rt", trial=1))
-        s = link._session
+        s = link.session
         taps = [s.declare_subscriber(link.keys.cmd, lambda m: commands.append(decode(m.payload.to_bytes(), Command))),
                 s.declare_subscriber(link.keys.telemetry, lambda m: telemetry.append(decode(m.payload.to_bytes(), Telemetry)))]
         robot.reset(1.0, 1.0, 0.0)

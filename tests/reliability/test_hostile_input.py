@@ -75,7 +75,7 @@ def test_controller_survives_and_counts_hostile_frames_and_control_requests(tmp_
     started = time.monotonic()
     with controller_process(endpoint, log_path=log) as proc, body_link(endpoint) as link:
         link.wait_for_controller()
-        session = link._session
+        session = link.session
         session.declare_subscriber(link.keys.telemetry, lambda s: telemetry.append(decode(s.payload.to_bytes(), Telemetry)))
         publisher = session.declare_publisher(link.keys.frame, congestion_control=zenoh.CongestionControl.BLOCK)
         for payload in frames:  # one burst
