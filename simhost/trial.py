@@ -58,6 +58,7 @@ class TrialSpec:
     timing: Literal["lockstep", "realtime"] = "lockstep"
     rate_hz: float = 30.0  # [Hz] real time
     deadman_s: float = 0.2  # [s] real time
+    apply_phase: float = 0.5  # [periods] real time: when in a period the newest command is applied
 
 
 @dataclass
@@ -212,6 +213,12 @@ def _realtime(link: BodyLink, body: Body, spec: TrialSpec, record: TrialRecord, 
             record.outcome, record.reason = "success", "centre within the success radius"
             return
         link.publish(_frame(seq + n, now - t0, applied, sensed))
+        # The motors take the newest command at mid-period, as a motor driver applies a command
+        # when it arrives: an answer to this frame that comes within half a period acts at once.
+        apply_at = tick + spec.apply_phase * period
+        if time.monotonic() < apply_at:
+            time.sleep(apply_at - time.monotonic())
+        now = time.monotonic()
         # Commands older than this trial's first frame (a late one from the last trial) never apply.
         fresh, age = link.latest_command(newer_than=max(applied, seq - 1))
         if fresh is not None:
