@@ -37,7 +37,7 @@ def test_lockstep_episode_commands_in_order_and_memory_reload(tmp_path: Path) ->
         start_episode(link)
         first = run_trial(link, robot, spec(1))
         second = run_trial(link, robot, spec(2))
-        assert first.frames + second.frames >= 150, (first.reason, second.reason)
+        assert first.frames + second.frames == 300, (first.reason, second.reason)  # 300 frames, each answered
         for record in (first, second):
             assert record.outcome != "aborted", record.reason
             seqs = [c[0] for c in record.commands]
