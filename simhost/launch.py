@@ -18,6 +18,31 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 @contextmanager
+def module_process(
+    module: str, args: list[str], log_path: Path | None = None, stop_timeout_s: float = 10.0
+) -> Iterator[subprocess.Popen]:
+    """`python -m <module> <args>` as its own process (output to `log_path`); stopped with
+    SIGTERM, then SIGKILL after `stop_timeout_s`, when the block ends."""
+    log: IO[bytes] | int = open(log_path, "wb") if log_path else subprocess.DEVNULL
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
+    proc = subprocess.Popen([sys.executable, "-m", module, *args], cwd=ROOT, stdout=log,
+                            stderr=subprocess.STDOUT, env=env)
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGTERM)
+            try:
+                proc.wait(timeout=stop_timeout_s)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        if not isinstance(log, int):
+            log.close()
+
+
+@contextmanager
 def controller_process(
     endpoint: str,
     *,
@@ -29,25 +54,10 @@ def controller_process(
     extra_args: tuple[str, ...] = (),
 ) -> Iterator[subprocess.Popen]:
     """`python -m controller` listening on `endpoint`; stopped with SIGTERM (then SIGKILL) at exit."""
-    args = [sys.executable, "-m", "controller", "--robot", robot, "--timing", timing, "--listen", endpoint]
+    args = ["--robot", robot, "--timing", timing, "--listen", endpoint]
     if memory is not None:
         args += ["--memory", str(memory)]
     if agent:
         args += ["--agent", json.dumps(agent)]
-    args += list(extra_args)
-    log: IO[bytes] | int = open(log_path, "wb") if log_path else subprocess.DEVNULL
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
-    proc = subprocess.Popen(args, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, env=env)
-    try:
+    with module_process("controller", args + list(extra_args), log_path) as proc:
         yield proc
-    finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGTERM)
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-        if not isinstance(log, int):
-            log.close()

@@ -10,17 +10,14 @@ applied seqs only increase), and the controller survives the same faults.
 from __future__ import annotations
 
 import json
-import os
-import signal
-import subprocess
-import sys
 from contextlib import contextmanager
 from pathlib import Path
 
 from protocol.messages import EpisodeStart
+from simhost.launch import module_process
 from simhost.trial import run_trial
 from tests.processes import body_link, controller_process, new_endpoint
-from tests.reliability.helpers import GOAL, ROOT, robot, spec, stop_and_read_exit
+from tests.reliability.helpers import GOAL, robot, spec, stop_and_read_exit
 
 LOCKSTEP_FAULTS = {"drop": 0.03, "duplicate": 0.05, "delay": 0.2, "reorder": 0.03}
 REALTIME_FAULTS = {"drop": 0.05, "duplicate": 0.1, "delay": 0.3, "reorder": 0.1}
@@ -28,23 +25,12 @@ REALTIME_FAULTS = {"drop": 0.05, "duplicate": 0.1, "delay": 0.3, "reorder": 0.1}
 
 @contextmanager
 def chaos_relay(listen: str, connect: str, stats: Path, log: Path, faults: dict, seed: int = 1):
-    args = [sys.executable, "-m", "simhost.chaos_relay", "--listen", listen, "--connect", connect,
-            "--body-robot", "A", "--controller-robot", "B", "--seed", str(seed), "--stats", str(stats)]
+    args = ["--listen", listen, "--connect", connect, "--body-robot", "A", "--controller-robot", "B",
+            "--seed", str(seed), "--stats", str(stats)]
     for name, rate in faults.items():
         args += [f"--{name}", str(rate)]
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
-    with open(log, "wb") as out:
-        proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT)
-    try:
+    with module_process("simhost.chaos_relay", args, log, stop_timeout_s=15) as proc:
         yield proc
-    finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGTERM)
-            try:
-                proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
 
 
 def start(link, motor: str, frames: int, episode: str = "ep0") -> None:
