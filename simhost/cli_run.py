@@ -38,6 +38,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                         " one episode is sampled in it with --seed")
     p.add_argument("--seed", type=int, default=0, help="episode sampling seed for --scene-file")
     p.add_argument("--variant", choices=("full", "A1", "A2"), default="full")
+    p.add_argument("--agent", type=json.loads, default={},
+                   help='more controller settings as JSON, e.g. \'{"discrete_action_filter": "published", "phi_lowpass": 0.95}\'')
     p.add_argument("--trials", type=int, default=20)
     p.add_argument("--frames", type=int, default=500, help="max frames per trial")
     p.add_argument("--timing", choices=("lockstep", "realtime"), default="lockstep")
@@ -54,7 +56,7 @@ def plan_for(episode, robot: str, args: argparse.Namespace) -> EpisodePlan:
         motor=robot, geodesic_length=episode.geodesic_distance, success_radius=episode.success_radius,
         max_frames=args.frames, max_trials=args.trials if args.variant == "full" else 1,
         success_rule="stop_within" if robot == "discrete" else "centre_within",
-        timing=args.timing, agent={"variant": args.variant},
+        timing=args.timing, agent={**args.agent, "variant": args.variant},
     )
 
 
@@ -104,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_table(rows))
     summary = {
         "episode": {"episode_id": episode.episode_id, "scene_id": episode.scene_id, "robot": args.robot,
-                    "variant": args.variant, "start": plan.start, "goal": plan.goal,
+                    "variant": args.variant, "agent": plan.agent, "start": plan.start, "goal": plan.goal,
                     "geodesic_length": episode.geodesic_distance},
         "trials": rows,
         "wall_s": round(wall, 2),
