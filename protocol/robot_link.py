@@ -80,6 +80,7 @@ class RobotLink:
         self._latest: Command | None = None
         self._latest_at = 0.0  # [s] monotonic arrival time of `_latest`
         self.rejects = RejectCounter(self.log)
+        self._seq_floor = 0  # commands below this seq belong to an earlier trial (reset_commands)
 
     def __enter__(self) -> "RobotLink":
         self.session = open_session(self.settings.zenoh)
@@ -114,16 +115,19 @@ class RobotLink:
             return
         with self._cond:
             self.stats.commands_received += 1
-            if self._latest is not None and command.seq < self._latest.seq:
+            if command.seq < self._seq_floor or (self._latest is not None and command.seq < self._latest.seq):
                 self.stats.commands_stale += 1
                 return
             self._latest, self._latest_at = command, time.monotonic()
             self._cond.notify_all()
 
-    def reset_commands(self) -> None:
-        """Forget received commands (a new trial restarts frame seq)."""
+    def reset_commands(self, first_seq: int = 0) -> None:
+        """Forget received commands for a new trial whose first frame has seq `first_seq`; from
+        now on a command older than that (a late one of the last trial) counts as stale and is
+        never returned. Keep seq increasing over an episode to make this guard complete."""
         with self._cond:
             self._latest = None
+            self._seq_floor = first_seq
 
     def latest_command(self, newer_than: int) -> tuple[Command | None, float]:
         """The newest command whose seq is > `newer_than`, and its age [s] (inf when none)."""
@@ -260,16 +264,18 @@ def run_realtime_trial(
     rate_hz: float = 30.0,
     deadman_s: float = 0.2,
     should_stop: Callable[[], bool] | None = None,
+    first_seq: int = 0,
 ) -> RealtimeResult:
     """One trial in real time (`docs/protocol.md` §4). `capture()` reads the sensors; `drive(c)`
     sets the motors (None: stop). Returns when `max_frames` were published, when the controller
     sends `stop`, when `should_stop()` is true, or at once when the controller vanishes (motors
-    stopped). Frame seq starts at 0: call after the `trial_start` reply."""
+    stopped). Frame seq starts at `first_seq` (pass the previous trial's last seq + 1 to keep seq
+    increasing over an episode): call after the `trial_start` reply."""
     if not 0 < rate_hz <= 1000:
         raise ValueError(f"rate_hz: expected 0 < rate_hz <= 1000, got {rate_hz}")
     result = RealtimeResult()
     period = 1.0 / rate_hz
-    link.reset_commands()
+    link.reset_commands(first_seq)
     current: Command | None = None
     current_at = -math.inf  # [s] monotonic arrival time of `current`
     t0 = time.monotonic()
@@ -285,7 +291,7 @@ def run_realtime_trial(
         if should_stop is not None and should_stop():
             result.ended_by = "should_stop"
             break
-        link.publish(frame_of(n, now - t0, result.applied, capture()))
+        link.publish(frame_of(first_seq + n, now - t0, result.applied, capture()))
         result.frames += 1
         fresh, age = link.latest_command(newer_than=result.applied)
         if fresh is not None:

@@ -126,7 +126,7 @@ def run_trial(link: BodyLink, body: Body, spec: TrialSpec, first_seq: int = 0) -
     a controller that fails mid-trial makes the trial `aborted` with the reason)."""
     record = TrialRecord(spec)
     started = time.monotonic()
-    link.reset_commands()
+    link.reset_commands(first_seq)
     link.control(TrialStart(episode_id=spec.episode_id, trial=spec.trial))
     body.reset(*spec.start)
     sensed = body.sense()
@@ -219,8 +219,7 @@ def _realtime(link: BodyLink, body: Body, spec: TrialSpec, record: TrialRecord, 
         if time.monotonic() < apply_at:
             time.sleep(apply_at - time.monotonic())
         now = time.monotonic()
-        # Commands older than this trial's first frame (a late one from the last trial) never apply.
-        fresh, age = link.latest_command(newer_than=max(applied, seq - 1))
+        fresh, age = link.latest_command(newer_than=applied)  # the link drops the last trial's
         if fresh is not None:
             current, current_at, applied = fresh, now - age, fresh.seq
             record.commands.append((fresh.seq, fresh.action or "", fresh.linear, fresh.angular))

@@ -39,3 +39,26 @@ def test_body_waiting_for_an_absent_controller_says_where_it_looked() -> None:
     with body_link(new_endpoint(), robot="lonely", wait_controller_s=0.5, wait_report_s=0.2) as link:
         with pytest.raises(BodyError, match=r"no controller appeared on mbcx/lonely/alive/controller"):
             link.wait_for_controller()
+
+
+def test_a_late_command_of_the_last_trial_is_never_returned() -> None:
+    from protocol.codec import encode
+    from protocol.messages import Command
+    from tests.processes import wait_until
+
+    endpoint = new_endpoint()
+    keys = Keys("late1")
+    with open_session(ZenohSettings(listen=(endpoint,))) as controller_side:
+        token = declare_alive(controller_side, keys.alive_controller)
+        pub = controller_side.declare_publisher(keys.cmd)
+        with body_link(endpoint, robot="late1") as link:
+            link.wait_for_controller()
+            assert wait_until(lambda: pub.matching_status.matching, timeout=10)
+            link.reset_commands(first_seq=100)  # trial 2 starts at frame 100
+            pub.put(encode(Command(seq=97, mode="velocity", linear=1.0)))  # trial 1's, arriving late
+            assert wait_until(lambda: link.stats.commands_stale == 1)
+            assert link.latest_command(newer_than=-1)[0] is None
+            pub.put(encode(Command(seq=100, mode="velocity", linear=0.5)))
+            assert wait_until(lambda: link.latest_command(newer_than=-1)[0] is not None)
+            assert link.latest_command(newer_than=-1)[0].seq == 100
+        token.undeclare()
