@@ -10,12 +10,14 @@ Writes `<out>/summary.md`, `summary.csv`, `summary.json` (and `--json PATH`), `f
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 from pathlib import Path
 
 from simhost.episodes import read_dataset
-from simhost.evaluation import bench_runs, job_from_episode
+from simhost.cli_run import agent_settings_arg
+from simhost.evaluation import RUN_OWNED_SETTINGS, bench_runs, job_from_episode
 from simhost.results_log import ResultsLog, read_failures, read_lines, read_paths, read_sessions
 from simhost.runner import run_pending
 from simhost.summary import (bench_summary, csv_table, episode_summaries, learning_trials, load_paper,
@@ -32,9 +34,15 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=Path, default=None,
                    help="an episode file (`simhost.episodes` format); default: the standard validation sets")
     p.add_argument("--limit", type=int, default=None, help="the first N episodes per robot")
+    p.add_argument("--per-scene", type=_positive_int, default=None, metavar="N",
+                   help="the first N episodes of every scene (a subset that still covers every scene)")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker pairs (default: cores)")
     p.add_argument("--frames", type=int, default=None, help="max frames per trial (default 500)")
     p.add_argument("--trials", type=int, default=None, help="max trials of the full and OL runs (default 20)")
+    p.add_argument("--agent", type=_bench_agent_settings, default={},
+                   help="more controller settings for every run, as a JSON object, e.g."
+                        ' \'{"discrete_action_filter": "published", "phi_lowpass": 0.95}\''
+                        " (the published-code options; the variants' own settings win)")
     p.add_argument("--out", type=Path, default=Path("results/bench"))
     p.add_argument("--quick", action="store_true",
                    help=f"a small subset: {QUICK['limit']} episodes per robot, {QUICK['trials']} trials,"
@@ -47,7 +55,39 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
-def select_episodes(robot: str, episodes_file: Path | None, limit: int | None) -> list:
+def _bench_agent_settings(text: str) -> dict:
+    value = agent_settings_arg(text)
+    owned = sorted(k for k in value if k in RUN_OWNED_SETTINGS)
+    if owned:
+        raise argparse.ArgumentTypeError(
+            f"--agent: {', '.join(owned)} is set by each run of the benchmark (A1, A2, full, OL); leave it out")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {value}")
+    return value
+
+
+def first_per_scene(episodes: list, n: int) -> list:
+    """The first `n` episodes of each scene, in dataset order."""
+    if n < 1:
+        raise ValueError(f"per_scene: expected ≥ 1, got {n}")
+    taken: dict[str, int] = {}
+    chosen = []
+    for e in episodes:
+        if taken.get(e.scene_id, 0) < n:
+            taken[e.scene_id] = taken.get(e.scene_id, 0) + 1
+            chosen.append(e)
+    return chosen
+
+
+def select_episodes(robot: str, episodes_file: Path | None, limit: int | None, per_scene: int | None = None) -> list:
     robots = ("discrete", "velocity") if robot == "both" else (robot,)
     if episodes_file is not None:
         every = read_dataset(episodes_file)
@@ -56,7 +96,12 @@ def select_episodes(robot: str, episodes_file: Path | None, limit: int | None) -
         from simhost.cli_episodes import standard_dataset
 
         chosen = [standard_dataset(r) for r in robots]
-    return [e for group in chosen for e in (group[:limit] if limit is not None else group)]
+    if per_scene is not None:
+        chosen = [first_per_scene(group, per_scene) for group in chosen]
+    if limit is not None:
+        chosen = [group[:limit] for group in chosen]
+    # Robots alternate, so a run stopped early (it resumes) has results for both.
+    return [e for row in itertools.zip_longest(*chosen) for e in row if e is not None]
 
 
 def write_outputs(out: Path, lines: list[dict], paper_path: Path | None, json_path: Path | None) -> dict:
@@ -95,16 +140,17 @@ def write_outputs(out: Path, lines: list[dict], paper_path: Path | None, json_pa
 def run(args: argparse.Namespace) -> int:
     limit, frames, trials = args.limit, args.frames, args.trials
     if args.quick:
-        limit = QUICK["limit"] if limit is None else limit
+        limit = QUICK["limit"] if limit is None and args.per_scene is None else limit
         frames = QUICK["frames"] if frames is None else frames
         trials = QUICK["trials"] if trials is None else trials
     frames, trials = frames or 500, trials or 20
-    episodes = select_episodes(args.robot, args.episodes, limit)
+    episodes = select_episodes(args.robot, args.episodes, limit, args.per_scene)
     if not episodes:
         raise SystemExit("bench: no episodes selected")
-    jobs = [job_from_episode(e, "bench", bench_runs(trials), frames) for e in episodes]
+    jobs = [job_from_episode(e, "bench", bench_runs(trials, args.agent), frames) for e in episodes]
     source = str(args.episodes.resolve()) if args.episodes else "standard validation sets (simhost/data/val_*.json)"
-    results = ResultsLog(args.out, {"kind": "bench", "frames": frames, "trials": trials, "episodes": source})
+    results = ResultsLog(args.out, {"kind": "bench", "frames": frames, "trials": trials, "episodes": source,
+                                    **({"agent": args.agent} if args.agent else {})})
     print(f"bench: {len(jobs)} episodes ({len(results.finished & {j.key for j in jobs})} already done),"
           f" {trials} trials × {frames} frames, {args.workers} workers → {args.out}")
     stats = run_pending(jobs, results, PoolSettings(

@@ -28,6 +28,18 @@ from simhost.world import robot_grid
 DEFAULT_EPISODE = {"discrete": 0, "velocity": 0}
 
 
+def agent_settings_arg(text: str) -> dict:
+    """`--agent`: a JSON object of controller settings beyond the variant (`controller/settings.py`
+    checks each by name when the episode starts)."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"--agent: not JSON ({exc.msg} at character {exc.pos})") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"--agent: expected a JSON object, got {type(value).__name__}")
+    return value
+
+
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("run", help="one episode, controller and body as two processes", description=__doc__)
     p.add_argument("--robot", choices=("discrete", "velocity"), default="discrete")
@@ -38,7 +50,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                         " one episode is sampled in it with --seed")
     p.add_argument("--seed", type=int, default=0, help="episode sampling seed for --scene-file")
     p.add_argument("--variant", choices=("full", "A1", "A2"), default="full")
-    p.add_argument("--agent", type=json.loads, default={},
+    p.add_argument("--agent", type=agent_settings_arg, default={},
                    help='more controller settings as JSON, e.g. \'{"discrete_action_filter": "published", "phi_lowpass": 0.95}\'')
     p.add_argument("--trials", type=int, default=20)
     p.add_argument("--frames", type=int, default=500, help="max frames per trial")

@@ -12,7 +12,7 @@ from pathlib import Path
 from simhost.results_log import ResultsLog, read_failures, read_lines, read_sessions
 from simhost.runner import run_pending
 from simhost.summary import sweep_csv, sweep_markdown, sweep_summary
-from simhost.sweep import BIASES, SIGMAS, default_episode, sweep_jobs
+from simhost.sweep import BIASES, SIGMAS, a2_solved_episodes, default_episode, sweep_jobs
 from simhost.workers import PoolSettings
 
 QUICK = {"sigmas": (0.0, 0.5), "biases": (-0.3, 0.3), "trials": 2, "frames": 150}
@@ -29,6 +29,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("sweep", help="motor noise × bias robustness sweep, full model vs A2", description=__doc__)
     p.add_argument("--episode", default=None,
                    help="episode_id in the velocity validation set (default: see simhost/sweep.py)")
+    p.add_argument("--a2-solved-from", type=Path, default=None, metavar="BENCH",  # exclusive with --episode
+                   help="choose the episode by the same rule among those A2 solved in this `bench --out`"
+                        " directory (simhost/sweep.py says why)")
     p.add_argument("--sigmas", type=_floats, default=None, help=f"σ_ω values (default {','.join(map(str, SIGMAS))})")
     p.add_argument("--biases", type=_floats, default=None, help=f"b_ω values (default {','.join(map(str, BIASES))})")
     p.add_argument("--trials", type=int, default=None, help="trials per variant and cell (default 20)")
@@ -54,6 +57,22 @@ def write_outputs(out: Path, lines: list[dict], title: str) -> list[dict]:
     return rows
 
 
+def _a2_solved(bench: Path, frames: int) -> set[str]:
+    """Episodes A2 solved in `bench`, refusing a bench whose A2 is not the sweep's."""
+    run_file = bench / "run.json"
+    if not run_file.exists():
+        raise SystemExit(f"sweep: --a2-solved-from {bench}: no run.json (not a `bench --out` directory)")
+    settings = json.loads(run_file.read_text())
+    if settings.get("kind") != "bench" or settings.get("agent") or settings.get("frames") != frames:
+        raise SystemExit(f"sweep: --a2-solved-from {bench}: its A2 differs from the sweep's (kind"
+                         f" {settings.get('kind')!r}, agent {settings.get('agent') or {}}, frames {settings.get('frames')};"
+                         f" need a bench with no --agent and {frames} frames)")
+    lines = read_lines(bench / "trials.jsonl")
+    if not any(line["robot"] == "velocity" and line["variant"] == "A2" for line in lines):
+        raise SystemExit(f"sweep: --a2-solved-from {bench / 'trials.jsonl'}: no velocity-robot A2 trials")
+    return a2_solved_episodes(lines)
+
+
 def run(args: argparse.Namespace) -> int:
     from simhost.cli_episodes import standard_dataset
 
@@ -61,16 +80,28 @@ def run(args: argparse.Namespace) -> int:
     sigmas, biases = args.sigmas or q["sigmas"], args.biases or q["biases"]
     trials, frames = args.trials or q["trials"], args.frames or q["frames"]
     episodes = standard_dataset("velocity")
+    if args.episode is not None and args.a2_solved_from is not None:
+        raise SystemExit("sweep: give --episode or --a2-solved-from, not both")
     if args.episode is None:
-        episode = default_episode(episodes)
+        solved = None
+        if args.a2_solved_from is not None:
+            solved = _a2_solved(args.a2_solved_from, frames)
+        try:
+            episode = default_episode(episodes, solved)
+        except ValueError as exc:
+            raise SystemExit(f"sweep: {exc}") from None
     else:
         chosen = [e for e in episodes if e.episode_id == args.episode]
         if not chosen:
             raise SystemExit(f"sweep: no episode {args.episode!r} in the velocity validation set")
         episode = chosen[0]
     jobs = sweep_jobs(episode, sigmas, biases, trials=trials, frames=frames, seed=args.seed)
+    rule = "geometry" if args.episode is None and args.a2_solved_from is None else (
+        "geometry among the episodes A2 solved in the benchmark" if args.episode is None else "given")
     results = ResultsLog(args.out, {"kind": "sweep", "episode": episode.episode_id, "trials": trials,
-                                    "frames": frames, "seed": args.seed})
+                                    "frames": frames, "seed": args.seed,
+                                    **({"episode_rule": rule} if rule != "geometry" else {}),
+                                    **({"a2_solved_from": str(args.a2_solved_from)} if args.a2_solved_from else {})})
     print(f"sweep: episode {episode.episode_id} (scene {episode.scene_id}, {episode.euclidean_distance:.2f} m"
           f" straight, {episode.geodesic_distance:.2f} m geodesic), {len(sigmas)} σ_ω × {len(biases)} b_ω,"
           f" full and A2, {trials} trials × {frames} frames, {args.workers} workers → {args.out}")

@@ -97,13 +97,18 @@ class JobResult:
     wall_s: float  # [s] time spent in trials
 
 
-def bench_runs(max_trials: int = 20) -> tuple[RunSpec, ...]:
-    """The benchmark's four runs (module table)."""
+RUN_OWNED_SETTINGS = ("variant", "consolidation")  # each run of the benchmark sets these itself
+
+
+def bench_runs(max_trials: int = 20, agent: dict | None = None) -> tuple[RunSpec, ...]:
+    """The benchmark's four runs (module table). `agent`: more controller settings for every run
+    (e.g. the published-code options of MODEL.md); a run's own variant and consolidation win."""
+    more = dict(agent or {})
     return (
-        RunSpec("A1", {"variant": "A1"}, 1, False),
-        RunSpec("A2", {"variant": "A2"}, 1, False),
-        RunSpec("full", {"variant": "full", "consolidation": "selective"}, max_trials, True),
-        RunSpec("OL", {"variant": "full", "consolidation": "unconditional"}, max_trials, False),
+        RunSpec("A1", {**more, "variant": "A1"}, 1, False),
+        RunSpec("A2", {**more, "variant": "A2"}, 1, False),
+        RunSpec("full", {**more, "variant": "full", "consolidation": "selective"}, max_trials, True),
+        RunSpec("OL", {**more, "variant": "full", "consolidation": "unconditional"}, max_trials, False),
     )
 
 

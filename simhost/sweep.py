@@ -8,6 +8,13 @@ our scenes. `default_episode` picks, from our velocity validation set, the episo
 straight-line distance is nearest 5.39 m among those whose geodesic is ≥ 1.1 × the straight
 line (Habitat's threshold of a non-trivial episode: something is in the way, so learning has
 something to do). The rule uses geometry only, never results.
+
+The paper's episode also had a property that rule cannot see: A2 reached the goal there with no
+perturbation (A2 "could not reach the goal completely when b_ω ≤ −0.3" implies it could at
+b_ω = 0), so the sweep measures how perturbation breaks a working baseline and whether learning
+makes up for it. `--a2-solved-from BENCH` adds that condition, read from the A2 trials of a
+benchmark run (never from the full model, nor from any sweep): the same rule among the episodes
+A2 solved there.
 """
 
 from __future__ import annotations
@@ -22,12 +29,21 @@ PAPER_DISTANCE = math.hypot(-1 - -6, 0 - 2)  # [m] the paper's start → goal, s
 MIN_RATIO = 1.1  # geodesic / Euclidean
 
 
-def default_episode(episodes: list):
-    """The episode of `episodes` (velocity robot) the module docstring describes."""
-    candidates = [e for e in episodes if e.robot == "velocity" and e.geodesic_distance >= MIN_RATIO * e.euclidean_distance]
+def default_episode(episodes: list, a2_solved: set[str] | None = None):
+    """The episode of `episodes` (velocity robot) the module docstring describes; with
+    `a2_solved` (episode ids), only among those."""
+    candidates = [e for e in episodes if e.robot == "velocity" and e.geodesic_distance >= MIN_RATIO * e.euclidean_distance
+                  and (a2_solved is None or e.episode_id in a2_solved)]
     if not candidates:
-        raise ValueError("episodes: no velocity-robot episode with geodesic ≥ 1.1 × straight line")
+        solved = "" if a2_solved is None else f" among the {len(a2_solved)} episodes A2 solved"
+        raise ValueError(f"episodes: no velocity-robot episode with geodesic ≥ 1.1 × straight line{solved}")
     return min(candidates, key=lambda e: (abs(e.euclidean_distance - PAPER_DISTANCE), e.episode_id))
+
+
+def a2_solved_episodes(bench_lines: list[dict]) -> set[str]:
+    """Velocity-robot episode ids whose A2 trial succeeded in a benchmark's trial lines."""
+    return {line["episode"] for line in bench_lines
+            if line.get("kind") == "bench" and line["robot"] == "velocity" and line["variant"] == "A2" and line["success"]}
 
 
 def sweep_jobs(episode, sigmas=SIGMAS, biases=BIASES, trials: int = 20, frames: int = 500,

@@ -68,11 +68,25 @@ def test_quick_bench_sweep_and_report_end_to_end(tmp_path: Path) -> None:
     assert all(r["n"] == 2 and 0 <= r["SPL"] <= r["SR"] <= 1 for r in rows)
     assert (sweep / "figures" / "fig5_sweep.png").stat().st_size > 0
 
-    simhost("report", "--bench", str(bench), "--sweep", str(sweep), "--out", str(docs / "results.md"))
+    # A second bench with the published-code options, one discrete episode: its settings reach
+    # the controller (a bad one would fail the episode) and the report shows both benches.
+    published = tmp_path / "published"
+    simhost("bench", "--quick", "--robot", "discrete", "--limit", "1", "--workers", "1", "--out", str(published),
+            "--agent", '{"discrete_action_filter": "published", "phi_lowpass": 0.95}')
+    assert json.loads((published / "run.json").read_text())["agent"] == {
+        "discrete_action_filter": "published", "phi_lowpass": 0.95}
+
+    simhost("report", "--bench", str(bench), "--bench", str(published), "--sweep", str(sweep),
+            "--out", str(docs / "results.md"))
     report = (docs / "results.md").read_text()
-    for text in ("cores", "Time taken", "A reduced run", "| learnt |", "Robustness sweep", "figures/fig3_variants.png"):
+    for text in ("cores", "Time taken", "A reduced run", "| learnt |", "Robustness sweep", "figures/fig3_variants.png",
+                 "ablations and memory consolidation, paper defaults",
+                 'with `discrete_action_filter` = `"published"`, `phi_lowpass` = `0.95`',
+                 "figures/published_fig3_variants.png"):
         assert text in report, text
-    for png in ("fig3_variants.png", "figS1_learning_trials.png", "fig4_discrete.png", "fig5_sweep.png"):
+    assert "Estimated for the full sets" not in report, "a reduced run's frames say nothing about 20 × 500"
+    for png in ("fig3_variants.png", "figS1_learning_trials.png", "fig4_discrete.png", "fig5_sweep.png",
+                "published_fig3_variants.png", "published_fig4_discrete.png"):
         assert (docs / "figures" / png).stat().st_size > 0, png
 
     again = simhost("bench", "--quick", "--workers", "2", "--out", str(bench), timeout=60)

@@ -140,3 +140,18 @@ def test_sweep_episode_rule_uses_geometry_only() -> None:
     assert default_episode(episodes).episode_id == "e1"  # e0 is nearly straight, e3 the wrong robot
     with pytest.raises(ValueError, match="no velocity-robot episode"):
         default_episode([ep(0, 5.0, 5.0)])
+    # Among the episodes A2 solved in a benchmark (the paper's episode was one): e2 here.
+    assert default_episode(episodes, a2_solved={"e2", "e0"}).episode_id == "e2"
+    with pytest.raises(ValueError, match="among the 1 episodes A2 solved"):
+        default_episode(episodes, a2_solved={"e0"})
+
+
+def test_a2_solved_reads_only_the_velocity_a2_successes_of_a_bench() -> None:
+    from simhost.sweep import a2_solved_episodes
+
+    def line(episode, variant="A2", success=True, robot="velocity", kind="bench"):
+        return {"kind": kind, "episode": episode, "variant": variant, "success": success, "robot": robot}
+
+    lines = [line("a"), line("b", success=False), line("c", variant="full"), line("d", robot="discrete"),
+             line("e", kind="sweep"), line("f")]
+    assert a2_solved_episodes(lines) == {"a", "f"}

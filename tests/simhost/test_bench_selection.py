@@ -1,0 +1,72 @@
+"""Which episodes `simhost bench` runs: --limit, --per-scene, and the robots' interleaving."""
+
+from __future__ import annotations
+
+import pytest
+
+from simhost.cli_bench import first_per_scene, select_episodes
+from simhost.cli_episodes import standard_dataset
+
+
+def test_per_scene_takes_the_first_n_of_every_scene_in_dataset_order() -> None:
+    every = standard_dataset("velocity")
+    chosen = first_per_scene(every, 2)
+    scenes = sorted({e.scene_id for e in every})
+    assert sorted({e.scene_id for e in chosen}) == scenes
+    for scene in scenes:
+        expected = [e.episode_id for e in every if e.scene_id == scene][:2]
+        assert [e.episode_id for e in chosen if e.scene_id == scene] == expected
+    with pytest.raises(ValueError, match="per_scene"):
+        first_per_scene(every, 0)
+
+
+def test_robots_alternate_so_a_run_stopped_early_has_both() -> None:
+    chosen = select_episodes("both", None, limit=3)
+    assert [e.robot for e in chosen] == ["discrete", "velocity"] * 3
+    assert [e.episode_id for e in chosen[::2]] == [e.episode_id for e in standard_dataset("discrete")[:3]]
+    one = select_episodes("velocity", None, limit=None, per_scene=1)
+    assert {e.robot for e in one} == {"velocity"} and len(one) == len({e.scene_id for e in one})
+
+
+def test_agent_settings_reach_every_run_and_the_variants_own_win() -> None:
+    from simhost.evaluation import bench_runs
+
+    runs = {r.name: r.agent for r in bench_runs(20, {"phi_lowpass": 0.95, "variant": "A1", "consolidation": "revert"})}
+    # (the command line refuses variant/consolidation; bench_runs still lets the run's own win)
+    assert all(a["phi_lowpass"] == 0.95 for a in runs.values())
+    assert [runs[n]["variant"] for n in ("A1", "A2", "full", "OL")] == ["A1", "A2", "full", "full"]
+    assert runs["full"]["consolidation"] == "selective" and runs["OL"]["consolidation"] == "unconditional"
+
+
+def test_bad_agent_json_names_the_option() -> None:
+    import argparse
+
+    from simhost.cli_bench import _bench_agent_settings, _positive_int
+
+    with pytest.raises(argparse.ArgumentTypeError, match="--agent: not JSON"):
+        _bench_agent_settings("{phi_lowpass: 0.95}")
+    with pytest.raises(argparse.ArgumentTypeError, match="expected a JSON object"):
+        _bench_agent_settings("[1, 2]")
+    with pytest.raises(argparse.ArgumentTypeError, match="consolidation, variant is set by each run"):
+        _bench_agent_settings('{"variant": "A2", "consolidation": "revert", "phi_lowpass": 0.9}')
+    assert _bench_agent_settings('{"phi_lowpass": 0.9}') == {"phi_lowpass": 0.9}
+    with pytest.raises(argparse.ArgumentTypeError, match="≥ 1, got 0"):
+        _positive_int("0")
+
+
+def test_limit_and_per_scene_combine_and_unequal_robots_interleave() -> None:
+    chosen = select_episodes("both", None, limit=3, per_scene=1)
+    assert [e.scene_id for e in chosen[::2]] == [e.scene_id for e in first_per_scene(standard_dataset("discrete"), 1)][:3]
+    assert len({e.scene_id for e in chosen}) == 3 and len(chosen) == 6
+    assert len(select_episodes("velocity", None, limit=None, per_scene=1)) == 15  # the 15 validation scenes
+
+
+def test_interleaving_keeps_every_episode_when_one_robot_has_more(tmp_path) -> None:
+    from simhost.episodes import read_dataset, write_dataset
+
+    mixed = standard_dataset("discrete")[:3] + standard_dataset("velocity")[3:4]  # ids are unique per file
+    path = tmp_path / "mixed.json"
+    write_dataset(path, mixed)
+    assert len(read_dataset(path)) == 4
+    chosen = select_episodes("both", path, limit=None)
+    assert [e.robot for e in chosen] == ["discrete", "velocity", "discrete", "discrete"]
