@@ -1,0 +1,45 @@
+"""`simhost report` pieces that need no run: the full-set estimate of a subset."""
+
+from __future__ import annotations
+
+from simhost.cli_report import _full_set_estimate
+
+
+def test_full_set_estimate_scales_each_robots_mean_episode_by_the_runs_rate() -> None:
+    lines = [  # discrete: episodes of 1000 and 3000 frames (two trial lines in one); velocity: one of 500
+        {"robot": "discrete", "key": "discrete/a", "frames": 600}, {"robot": "discrete", "key": "discrete/a", "frames": 400},
+        {"robot": "discrete", "key": "discrete/b", "frames": 3000},
+        {"robot": "velocity", "key": "velocity/a", "frames": 500},
+    ]
+    sessions = [{"wall_s": 9.0, "frames": 3000}, {"wall_s": 1.0, "frames": 1500}]  # 450 frames/s
+    text = _full_set_estimate(lines, sessions, per_robot=105)
+    # 105 × 2000 + 105 × 500 = 262 500 frames at 450 frames/s = 583 s = 9.7 min (the overall mean
+    # episode, 1500 frames, would give 11.7 min)
+    assert "at this rate: 10 min" in text and "(0.26 M frames" in text and "discrete 2000, velocity 500" in text
+    assert _full_set_estimate(lines, [], per_robot=105) == ""
+
+
+def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
+    """docs/results.md is made from docs/results-data/ (README); the report code must keep reading it."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    data = root / "docs" / "results-data"
+    out = tmp_path / "results.md"
+    done = subprocess.run(
+        [sys.executable, "-m", "simhost", "--log-level", "WARNING", "report",
+         "--bench", str(data / "bench"), "--bench", str(data / "bench_published"),
+         "--sweep", str(data / "sweep"), "--sweep", str(data / "sweep_a2"),
+         "--findings", str(root / "docs" / "findings.md"), "--out", str(out)],
+        cwd=root, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    report = out.read_text()
+    for text in ("discrete robot: 30 episodes", "velocity robot: 30 episodes", "Estimated for the full sets",
+                 "episode `val_08-000`", "## What we found", "bench_published_fig3_variants.png"):
+        assert text in report, text
+    # The tables are the committed report's (the header line with the date and paths differs).
+    committed = (root / "docs" / "results.md").read_text()
+    table = report[report.index("### velocity robot"):report.index("### Against")]
+    assert table in committed
