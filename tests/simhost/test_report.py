@@ -39,7 +39,13 @@ def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
     for text in ("discrete robot: 30 episodes", "velocity robot: 30 episodes", "Estimated for the full sets",
                  "episode `val_08-000`", "## What we found", "bench_published_fig3_variants.png"):
         assert text in report, text
-    # The tables are the committed report's (the header line with the date and paths differs).
-    committed = (root / "docs" / "results.md").read_text()
-    table = report[report.index("### velocity robot"):report.index("### Against")]
-    assert table in committed
+    # Our figures are the committed report's. Compare variant, SR, SPL and collisions of every
+    # table row: the paper's columns are there only where ../shared/reference/ is.
+    def our_columns(text: str) -> list[list[str]]:
+        rows = [line.split("|")[1:5] for line in text.splitlines()
+                if line.startswith("| ") and line.split("|")[1].strip() in ("A1", "A2", "first", "learnt", "CP", "OL")]
+        return [[cell.strip() for cell in row] for row in rows]
+
+    committed = our_columns((root / "docs" / "results.md").read_text())
+    assert len(committed) == 3 * 6  # three robot tables (two benches)
+    assert our_columns(report) == committed
