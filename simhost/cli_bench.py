@@ -13,6 +13,7 @@ import argparse
 import itertools
 import json
 import os
+from collections import Counter
 from pathlib import Path
 
 from simhost.episodes import read_dataset
@@ -78,11 +79,11 @@ def first_per_scene(episodes: list, n: int) -> list:
     """The first `n` episodes of each scene, in dataset order."""
     if n < 1:
         raise ValueError(f"per_scene: expected ≥ 1, got {n}")
-    taken: dict[str, int] = {}
+    taken: Counter[str] = Counter()
     chosen = []
     for e in episodes:
-        if taken.get(e.scene_id, 0) < n:
-            taken[e.scene_id] = taken.get(e.scene_id, 0) + 1
+        if taken[e.scene_id] < n:
+            taken[e.scene_id] += 1
             chosen.append(e)
     return chosen
 

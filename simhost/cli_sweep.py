@@ -83,9 +83,9 @@ def run(args: argparse.Namespace) -> int:
     if args.episode is not None and args.a2_solved_from is not None:
         raise SystemExit("sweep: give --episode or --a2-solved-from, not both")
     if args.episode is None:
-        solved = None
+        solved, rule = None, "geometry"
         if args.a2_solved_from is not None:
-            solved = _a2_solved(args.a2_solved_from, frames)
+            solved, rule = _a2_solved(args.a2_solved_from, frames), "geometry among the episodes A2 solved in the benchmark"
         try:
             episode = default_episode(episodes, solved)
         except ValueError as exc:
@@ -94,10 +94,8 @@ def run(args: argparse.Namespace) -> int:
         chosen = [e for e in episodes if e.episode_id == args.episode]
         if not chosen:
             raise SystemExit(f"sweep: no episode {args.episode!r} in the velocity validation set")
-        episode = chosen[0]
+        episode, rule = chosen[0], "given"
     jobs = sweep_jobs(episode, sigmas, biases, trials=trials, frames=frames, seed=args.seed)
-    rule = "geometry" if args.episode is None and args.a2_solved_from is None else (
-        "geometry among the episodes A2 solved in the benchmark" if args.episode is None else "given")
     results = ResultsLog(args.out, {"kind": "sweep", "episode": episode.episode_id, "trials": trials,
                                     "frames": frames, "seed": args.seed,
                                     **({"episode_rule": rule} if rule != "geometry" else {}),
