@@ -64,15 +64,14 @@ def run(args: argparse.Namespace) -> int:
     if args.episode is not None and args.a2_solved_from is not None:
         raise SystemExit("sweep: give --episode or --a2-solved-from, not both")
     if args.episode is None:
-        solved, rule = None, "geometry"
+        solved = None
         if args.a2_solved_from is not None:
             try:
                 solved = a2_solved_in_bench(args.a2_solved_from, frames)
             except ValueError as exc:
                 raise SystemExit(f"sweep: {exc}") from None
-            rule = "geometry among the episodes A2 solved in the benchmark"
         try:
-            episode = default_episode(episodes, solved)
+            episode, rule = default_episode(episodes, solved)
         except ValueError as exc:
             raise SystemExit(f"sweep: {exc}") from None
     else:

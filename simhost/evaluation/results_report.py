@@ -111,9 +111,12 @@ def bench_section(bench: Path, figures: Path, docs: Path, paper: dict | None, pr
         or ["paper"]  # results made before profiles existed ran the paper's text
     base = f"{' and '.join(profiles)} profile"
     title = base if not agent else f"{base}, with " + ", ".join(f"`{k}` = `{json.dumps(v)}`" for k, v in agent.items())
-    md = [f"## Benchmark: ablations and memory consolidation, {title}", ""]
+    standard = settings["episodes"].startswith("standard")
+    dataset = settings["episodes"] if standard else _project_relative(settings["episodes"])
+    md = [f"## Benchmark: ablations and memory consolidation, {title}"
+          + ("" if standard else f", episodes `{Path(dataset).name}`"), ""]
     estimate = ""
-    if settings["episodes"].startswith("standard"):
+    if standard:
         from simhost.task.datasets import EPISODES_PER_ROBOT
 
         short = {r: sum(e.robot == r for e in episodes) for r in summary}
@@ -126,7 +129,7 @@ def bench_section(bench: Path, figures: Path, docs: Path, paper: dict | None, pr
     if quick:
         md += [f"**A reduced run** ({settings['trials']} trials of at most {settings['frames']} frames, not the"
                " paper's 20 × 500): the figures show the machinery works, not what the model does.", ""]
-    md += [f"- Dataset: {settings['episodes']}; episodes finished: {counts}.",
+    md += [f"- Dataset: {dataset}; episodes finished: {counts}.",
            f"- Trials: A1 and A2 one each; full model up to {settings['trials']}, consolidating as its profile"
            f" says (the paper: selective, eq. 6; the published discrete code: weight snapshots, rule 10),"
            f" ended when learning finished; OL {settings['trials']} (unconditional consolidation). Where the"
@@ -163,6 +166,15 @@ def bench_section(bench: Path, figures: Path, docs: Path, paper: dict | None, pr
                f" else the first), every trial of the full run.", "",
                f"![Fig. 4-like, {robot}]({_rel(figures / name, docs)})", ""]
     return md
+
+
+def _project_relative(path: str) -> str:
+    """`path` relative to the project when it lies inside it (bench records absolute paths)."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        return str(Path(path).resolve().relative_to(root))
+    except ValueError:
+        return path
 
 
 def sweep_section(sweep: Path, figures: Path, docs: Path, prefix: str = "") -> list[str]:

@@ -14,7 +14,8 @@ perturbation (A2 "could not reach the goal completely when b_ω ≤ −0.3" impl
 b_ω = 0), so the sweep measures how perturbation breaks a working baseline and whether learning
 makes up for it. `--a2-solved-from BENCH` adds that condition, read from the A2 trials of a
 benchmark run (never from the full model, nor from any sweep): the same rule among the episodes
-A2 solved there.
+A2 solved there. On the random-pair set (V12) A2 solves only nearly straight episodes, so when
+none of them meets the geodesic condition, the distance rule alone chooses among them.
 """
 
 from __future__ import annotations
@@ -51,15 +52,21 @@ PAPER_DISTANCE = math.hypot(-1 - -6, 0 - 2)  # [m] the paper's start → goal, s
 MIN_RATIO = 1.1  # geodesic / Euclidean
 
 
-def default_episode(episodes: list, a2_solved: set[str] | None = None):
-    """The episode of `episodes` (velocity robot) the module docstring describes; with
-    `a2_solved` (episode ids), only among those."""
-    candidates = [e for e in episodes if e.robot == "velocity" and e.geodesic_distance >= MIN_RATIO * e.euclidean_distance
-                  and (a2_solved is None or e.episode_id in a2_solved)]
+def default_episode(episodes: list, a2_solved: set[str] | None = None) -> tuple[object, str]:
+    """The episode of `episodes` (velocity robot) the module docstring describes, and the rule that
+    chose it; with `a2_solved` (episode ids), only among those, dropping the geodesic condition
+    when none of them meets it (the rule then says so)."""
+    velocity = [e for e in episodes if e.robot == "velocity" and (a2_solved is None or e.episode_id in a2_solved)]
+    candidates = [e for e in velocity if e.geodesic_distance >= MIN_RATIO * e.euclidean_distance]
+    rule = "geometry" if a2_solved is None else "geometry among the episodes A2 solved in the benchmark"
+    if not candidates and a2_solved is not None and velocity:
+        candidates = velocity
+        rule = (f"the straight-line distance alone among the {len(a2_solved)} episodes A2 solved in the benchmark"
+                f" (none has geodesic ≥ {MIN_RATIO} × straight line)")
     if not candidates:
         solved = "" if a2_solved is None else f" among the {len(a2_solved)} episodes A2 solved"
-        raise ValueError(f"episodes: no velocity-robot episode with geodesic ≥ 1.1 × straight line{solved}")
-    return min(candidates, key=lambda e: (abs(e.euclidean_distance - PAPER_DISTANCE), e.episode_id))
+        raise ValueError(f"episodes: no velocity-robot episode with geodesic ≥ {MIN_RATIO} × straight line{solved}")
+    return min(candidates, key=lambda e: (abs(e.euclidean_distance - PAPER_DISTANCE), e.episode_id)), rule
 
 
 def a2_solved_episodes(bench_lines: list[dict]) -> set[str]:

@@ -136,13 +136,17 @@ def test_sweep_episode_rule_uses_geometry_only() -> None:
         return SimpleNamespace(episode_id=f"e{i}", robot=robot, euclidean_distance=euclid, geodesic_distance=geo)
 
     episodes = [ep(0, 5.39, 5.40), ep(1, 5.2, 6.0), ep(2, 5.6, 6.5), ep(3, 5.39, 7.0, robot="discrete")]
-    assert default_episode(episodes).episode_id == "e1"  # e0 is nearly straight, e3 the wrong robot
+    assert default_episode(episodes) == (episodes[1], "geometry")  # e0 is nearly straight, e3 the wrong robot
     with pytest.raises(ValueError, match="no velocity-robot episode"):
         default_episode([ep(0, 5.0, 5.0)])
     # Among the episodes A2 solved in a benchmark (the paper's episode was one): e2 here.
-    assert default_episode(episodes, a2_solved={"e2", "e0"}).episode_id == "e2"
+    chosen, rule = default_episode(episodes, a2_solved={"e2", "e0"})
+    assert chosen.episode_id == "e2" and rule == "geometry among the episodes A2 solved in the benchmark"
+    # When A2 solved only straight episodes, the distance alone chooses, and the rule says so.
+    chosen, rule = default_episode(episodes + [ep(4, 6.5, 6.5)], a2_solved={"e0", "e4"})
+    assert chosen.episode_id == "e0" and "straight-line distance alone among the 2 episodes" in rule
     with pytest.raises(ValueError, match="among the 1 episodes A2 solved"):
-        default_episode(episodes, a2_solved={"e0"})
+        default_episode(episodes, a2_solved={"e3"})  # solved, but not a velocity-robot episode
 
 
 def test_a2_solved_reads_only_the_velocity_a2_successes_of_a_bench() -> None:

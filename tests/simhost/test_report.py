@@ -28,16 +28,21 @@ def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
     root = Path(__file__).resolve().parents[2]
     data = root / "docs" / "results-data"
     out = tmp_path / "results.md"
+    conformance = data / "conformance"
     done = subprocess.run(
         [sys.executable, "-m", "simhost", "--log-level", "WARNING", "report",
-         "--bench", str(data / "bench"), "--bench", str(data / "bench_published"),
-         "--sweep", str(data / "sweep"), "--sweep", str(data / "sweep_a2"),
+         "--bench", str(data / "bench"), "--bench", str(data / "bench_velocity_random"),
+         "--sweep", str(data / "sweep"), "--sweep", str(data / "sweep_a2solved"),
+         "--conformance", str(conformance / "squared_seeds012"), str(conformance / "squared_seeds345"),
+         "--conformance", str(conformance / "published_pn_seeds012"), str(conformance / "published_pn_seeds345"),
          "--findings", str(root / "docs" / "findings.md"), "--out", str(out)],
         cwd=root, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
     report = out.read_text()
-    for text in ("discrete robot: 30 episodes", "velocity robot: 30 episodes", "Estimated for the full sets",
-                 "episode `val_08-000`", "## What we found", "bench_published_fig3_variants.png"):
+    for text in ("discrete robot: 105 episodes", "velocity robot: 105 episodes", "published profile",
+                 "episode `rnd_val_10-005`", "episode `rnd_val_05-005`", "sweep_a2solved_fig5_sweep.png",
+                 "episodes `val_velocity_random.json`", "## What we found", "bench_velocity_random_fig3_variants.png",
+                 "## The full model against the authors' own agents", "full, mean (min–max) of 6 seeds"):
         assert text in report, text
     # Our figures are the committed report's. Compare variant, SR, SPL and collisions of every
     # table row (the paper's columns come from simhost/data/paper_results.json).
