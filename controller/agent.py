@@ -190,7 +190,7 @@ class Agent:
     def end_trial(
         self, success: bool, path_length: float, spl: float | None = None
     ) -> ConsolidationReport:
-        """Consolidate the trial's memory (docs/model.md "Memory consolidation"); report it.
+        """Consolidate the trial's memory (docs/model.md §5 "Memory across trials"); report it.
 
         The comparison SPL_k ≥ SPL_{k−1} uses ``spl`` when given. Without it, it uses
         success / max(path_length, tiny): within an episode the geodesic length l is the

@@ -1,4 +1,4 @@
-"""Controller step benchmark (DESIGN.md "Performance targets").
+"""Controller step benchmark (the README's "Measured" table).
 
     python -m controller.bench [--json PATH] [--steps N]
 
@@ -173,7 +173,13 @@ class NaiveAgent:
         self.alpha = float(agent.settings.alpha)
         self.vision = agent.vision
         self.w = np.ones((2, mb.n_kc), np.float32)
-        self.tau_d = agent.settings.tau_d_for("velocity")
+        rules = agent.settings.for_motor("velocity")  # the rules the fast agent runs (velocity motor)
+        self.tau_d = rules.rule("tau_d")
+        self.escape_profile = rules.rule("escape_profile")
+        self.escape_rules = cx.EscapeRules(
+            motor="velocity", tau_c_velocity=rules.tau_c_velocity, turn_deg=rules.discrete_turn_deg,
+            countdown=rules.rule("escape_countdown"), glancing=rules.rule("glancing_escape"),
+            tangent=rules.rule("tangent_formula"))
         self.history: list[tuple[np.ndarray, np.ndarray]] = []
         self.goal = (100.0, 0.0)
         self.t = -1
@@ -199,15 +205,14 @@ class NaiveAgent:
         phi = cx.mb_modulation(float(z[0]), float(z[1]))
         d = np.zeros(2, np.float32)
         if obs.collision_hit:
-            side, self.escape = cx.plan_escape(self.t, obs.collision_direction, obs.heading,
-                                               "velocity", 15, 10.0)
-            d[side] = 1.0
-        elif self.escape is not None and self.t - self.escape.t_c >= self.escape.tau_c:
+            self.escape = cx.plan_escape(self.t, obs.collision_direction, obs.heading, self.escape_rules)
+            d[cx.collision_side(obs.collision_direction, obs.heading)] = 1.0
+        elif self.escape is not None and self.t - self.escape.t_c >= self.escape.frames:
             d[1 - self.escape.side] = 1.0
             self.escape = None
         if self.escape is not None:
             e = self.escape
-            theta = cx.escape_target(e.gamma_c, e.gamma_e, self.t - e.t_c, e.tau_c, "paper",
+            theta = cx.escape_target(e.gamma_c, e.gamma_e, self.t - e.t_c, e.frames, self.escape_profile,
                                      "velocity")
         else:
             theta = cx.goal_direction(obs.x, obs.y, *self.goal)
@@ -222,12 +227,14 @@ def machine_info() -> dict[str, Any]:
             "opencv_threads": cv2.getNumThreads()}
 
 
-def run(steps: int, naive_steps: int, growth_steps: int, seed: int) -> dict[str, Any]:
+def run(steps: int, naive_steps: int, growth_steps: int, seed: int, n_kc: int | None = None) -> dict[str, Any]:
+    """The figures of the module docstring; `n_kc` (k = 1 % of it) replaces the profile's MB size
+    for the velocity motor (10 000), e.g. 32 000 for the paper's and the discrete robot's."""
     cv2.setNumThreads(1)
     frames = make_frames(400, seed)
     obs = make_observations(frames)
     rss_start = rss_bytes()
-    agent = Agent(AgentSettings())
+    agent = Agent(AgentSettings() if n_kc is None else AgentSettings(n_kc=n_kc, k=n_kc // 100))
     episode = _Episode(agent)
     drive(agent.step, obs, 300, episode.end)  # warm-up
     samples: list[int] = []
@@ -265,6 +272,7 @@ def run(steps: int, naive_steps: int, growth_steps: int, seed: int) -> dict[str,
     gc.collect()
 
     return {
+        "n_kc": agent.mushroom_body.n_kc,
         "fast": fast,
         "stages_p50_us": stages,
         "naive": naive_stats,
@@ -295,7 +303,7 @@ def summary(r: dict[str, Any]) -> str:
         f"{r['machine']['platform']}, numpy {r['machine']['numpy']}, "
         f"opencv {r['machine']['opencv']} ({r['machine']['opencv_threads']} thread), "
         f"env {r['machine']['env']}",
-        f"step (full model, {f['n']} steps, {f['learning_events']} learning events): "
+        f"step (full model, {r['n_kc']} KCs, {f['n']} steps, {f['learning_events']} learning events): "
         f"p50 {f['p50_us']:.0f} µs [{mark(f['p50_us'] <= TARGETS['p50_us'])}], "
         f"p99 {f['p99_us']:.0f} µs [{mark(f['p99_us'] <= TARGETS['p99_us'])}], "
         f"mean {f['mean_us']:.0f} µs, max {f['max_us']:.0f} µs; "
@@ -324,10 +332,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--growth-steps", type=int, default=GROWTH_STEPS,
                         help=f"steps of the memory-growth run (default {GROWTH_STEPS})")
     parser.add_argument("--seed", type=int, default=0, help="frame seed (default 0)")
+    parser.add_argument("--n-kc", type=int, default=None, metavar="N",
+                        help="Kenyon cells (k = N/100); default the velocity profile's 10 000; 32000 = the"
+                             " paper's and the discrete robot's MB")
     args = parser.parse_args(argv)
     if args.steps < 1 or args.naive_steps < 1 or args.growth_steps < 1:
         parser.error("--steps, --naive-steps and --growth-steps must be ≥ 1")
-    result = run(args.steps, args.naive_steps, args.growth_steps, args.seed)
+    if args.n_kc is not None and args.n_kc < 100:
+        parser.error(f"--n-kc: expected ≥ 100 (k = N/100 ≥ 1), got {args.n_kc}")
+    result = run(args.steps, args.naive_steps, args.growth_steps, args.seed, args.n_kc)
     print(summary(result))
     if args.json:
         directory = os.path.dirname(os.path.abspath(args.json))

@@ -1,6 +1,6 @@
 """Memory file: a checksummed container of named arrays, written atomically.
 
-DESIGN.md "The arena": the MB memory can be saved and loaded so a robot keeps its long-term
+docs/model.md §4 (the arena): the MB memory can be saved and loaded so a robot keeps its long-term
 memory across restarts. The file is a NumPy ``.npz`` archive (no pickles) holding the
 arrays plus one ``__meta__`` entry: UTF-8 JSON with the format name and version, the
 caller's metadata (settings), and a SHA-256 over every array's name, dtype, shape and

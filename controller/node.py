@@ -1,4 +1,4 @@
-"""The controller process: Zenoh around a `ControllerSession` (DESIGN.md "Processes", "Timing modes").
+"""The controller process: Zenoh around a `ControllerSession` (docs/protocol.md §4 "Timing", §5).
 
 What a frame or a control call gets is decided by `controller.session` (the same logic serves
 the in-process link of batch evaluation); this module is the transport and the timing.

@@ -1,4 +1,4 @@
-"""The model's two named profiles, rule by rule (docs/model.md "Published profile").
+"""The model's two named profiles, rule by rule (docs/model.md §10 "Where the authors' released code differs").
 
 ``paper``      the paper's text as written (Lu & Webb, §Methods).
 ``published``  the per-frame rules of the authors' released implementation, which produced the

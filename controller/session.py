@@ -1,4 +1,4 @@
-"""The controller's per-message logic, with no transport (DESIGN.md "Processes", "Timing modes").
+"""The controller's per-message logic, with no transport (docs/protocol.md §4 "Timing", §5).
 
 A `ControllerSession` owns the agent and answers, in the order they come:
 

@@ -51,6 +51,16 @@ def test_there_are_configs_for_lan_router_and_tls() -> None:
     assert not list(DEPLOY.rglob("*.key")), "no private keys in the repository"
 
 
+def test_the_lan_client_retries_its_router_as_the_partition_tests_do() -> None:
+    """A client that lost its router tries again every 200 ms, as `router.client_config` (measured in
+    docs/reliability.md: ≈ 0.1 s back after a router restart, against ≈ 1.0 s with the defaults)."""
+    from simhost.transport.router import client_config
+
+    config = zenoh.Config.from_json5((DEPLOY / "zenoh" / "lan-client-to-router.json5").read_text())
+    ours = client_config()["connect"]["retry"]
+    assert json.loads(config.get_json("connect/retry")) == ours
+
+
 def _openssl(*args: str, cwd: Path) -> None:
     subprocess.run(["openssl", *args], cwd=cwd, check=True, capture_output=True, timeout=60)
 

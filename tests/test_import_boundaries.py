@@ -1,4 +1,4 @@
-"""DESIGN.md: imports flow controller → protocol ← simhost. Checked in a fresh interpreter."""
+"""The architecture's rule (README, Layout): imports flow controller → protocol ← simhost. Checked in a fresh interpreter."""
 
 from __future__ import annotations
 
@@ -63,7 +63,7 @@ SETTINGS_MODULES = {"controller.settings", "controller.profiles"}  # plain data:
 
 def test_simhost_runs_the_controller_only_through_its_in_process_transport() -> None:
     """simhost talks to the controller over the protocol; the one module that runs it in the same
-    process (batch evaluation, issue 12) is `simhost.transport.inproc`, itself imported only when
+    process (batch evaluation) is `simhost.transport.inproc`, itself imported only when
     an in-process link is opened. Elsewhere simhost may read the controller's settings — plain data,
     the names and profiles an EpisodeStart may carry (the benchmark picks its runs, the task its
     trial rule, by the profile) — and nothing else of it."""

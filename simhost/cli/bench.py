@@ -1,8 +1,10 @@
 """`python -m simhost bench`: the paper's ablation and consolidation experiment on our scenes.
 
 Per episode (the standard validation sets by default): A1 and A2 one trial each; the full model
-up to 20 trials with selective consolidation, ending when learning finished; OL (unconditional
-consolidation) 20 trials; CP read off the OL run (`evaluation` says why). N workers in
+up to 20 trials consolidating as its profile says (published: weight snapshots on the discrete
+robot, rule 10; no consolidation on the velocity robot, V1, whose one run is then the OL run;
+paper: selective, eq. 6), ending when learning finished; OL (unconditional consolidation) 20
+trials; CP read off the OL run (`evaluation` says why). N workers in
 parallel (in process by default, or worker pairs over Zenoh; on this machine or a Ray cluster);
 results appended per finished episode to `<out>/trials.jsonl`, so a rerun resumes.
 Writes `<out>/summary.md`, `summary.csv`, `summary.json` (and `--json PATH`), `figures/*.png`.

@@ -1,4 +1,4 @@
-"""`python -m simhost sweep`: the robustness sweep (docs/model.md §8 "Motor perturbation") on one
+"""`python -m simhost sweep`: the robustness sweep (docs/model.md §6 "Motor perturbation", §10 V12) on one
 velocity-robot episode: full model vs A2, 20 trials each, over motor noise σ and bias b_ω (the
 authors' grid by default, or the paper text's product), in parallel, resumable.
 Writes `<out>/sweep.md`, `sweep.csv`, `sweep.json` and `figures/fig5_sweep.png`."""

@@ -1,4 +1,4 @@
-"""The full model against the authors' own agents on our scenes (docs/model.md "Published profile").
+"""The full model against the authors' own agents on our scenes (docs/model.md §10 "Where the authors' released code differs").
 
 On the 43 discrete episodes where the authors' released Habitat agents were run unmodified on our
 robot (`simhost/data/authors_conformance.json`; their A1/A2 actions are matched frame by frame in

@@ -34,7 +34,7 @@ from simhost.evaluation.profiling import process_cpu_s
 from simhost.transport.launch import module_process
 from simhost.transport.router import router_process
 
-MISS_TARGET = 0.001  # fraction of ticks (issue 15: ≤ 0.1 % misses at 30 Hz)
+MISS_TARGET = 0.001  # fraction of ticks (the target: ≤ 0.1 % misses at 30 Hz, docs/long-runs.md)
 RATE_HZ = 30.0
 
 

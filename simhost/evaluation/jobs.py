@@ -1,4 +1,4 @@
-"""The paper's evaluation as jobs (docs/model.md §7, "Task and metrics", "Memory consolidation").
+"""The paper's evaluation as jobs (docs/model.md §5 "Memory across trials", §7 "Ablations", §8 "Task, metrics, robots").
 
 A job is one episode (scene, start, goal, robot, motor noise) and the runs made on it; a run is
 one variant of the controller (agent settings) for some trials. The benchmark's job has four
@@ -73,7 +73,7 @@ class EpisodeJob:
     success_radius: float  # [m]
     max_frames: int
     runs: tuple[RunSpec, ...]
-    sigma_omega: float = 0.0  # velocity robot motor noise σ_ω (docs/model.md §8 "Motor perturbation")
+    sigma_omega: float = 0.0  # velocity robot motor noise σ_ω (docs/model.md §6 "Motor perturbation")
     bias_omega: float = 0.0  # b_ω, our sign: positive = counter-clockwise (the paper's b_ω is −this, V10)
     sigma_v: float = 0.0  # σ_v of the linear channel's noise (V10: both channels perturbed)
     bias_v: float = 0.0  # b_v

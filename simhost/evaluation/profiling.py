@@ -273,7 +273,7 @@ def format_table(results: dict) -> str:
         lines.append(f"{mode:<9} " + "  ".join(
             f"{name} {num(q[name]['p50'], '.2f')} / {num(q[name]['p99'], '.2f')}"
             for name in ("transport", "controller", "step", "controller_other")))
-    lines.append("targets (DESIGN.md): step p50 <= 1 ms, p99 <= 2 ms; real-time round trip p50 <= 1 ms, p99 <= 3 ms;"
+    lines.append("targets: step p50 <= 1 ms, p99 <= 2 ms; real-time round trip p50 <= 1 ms, p99 <= 3 ms;"
                  " lockstep >= 300 frames/s; real time: no miss, jitter p99 <= 2 ms")
     return "\n".join(lines)
 

@@ -53,7 +53,7 @@ def _time_taken(sessions: list[dict]) -> str:
     wall, frames = _session_totals(sessions)
     trial_wall = sum(s.get("trial_wall_s", 0.0) for s in sessions)
     workers = sorted({s["workers"] for s in sessions})
-    # sessions before issue 12 ran worker pairs over Zenoh and did not say so
+    # sessions before the in-process transport ran worker pairs over Zenoh and did not say so
     how = sorted({f"{s.get('transport', 'zenoh')} transport, {s.get('backend', 'local')} backend" for s in sessions})
     per_worker = f", {frames / trial_wall:.0f} frames/s per worker" if trial_wall > 0 else ""
     return (f"{wall / 60:.1f} min wall time over {len(sessions)} session(s) with {'/'.join(map(str, workers))}"

@@ -44,7 +44,7 @@ from simhost.world.scene_ids import load_scene
 from simhost.world.sim_body import SimBody, SimBodySettings
 
 RATE_HZ = 30.0  # [Hz] the body's real-time rate (TrialSpec's default)
-# Targets of issue 15 / DESIGN.md for a 60-minute soak on an idle machine.
+# Targets for a 60-minute soak on an idle machine (docs/long-runs.md).
 TARGETS = {"rss_growth_mb": 1.0, "deadline_misses": 0, "jitter_ms_p99": 2.0, "memory_reload_identical": True}
 
 

@@ -245,7 +245,7 @@ def format_speed(results: dict, before: dict | None = None) -> str:
                      f"{r['inproc_fps']:>11.0f} {r['zenoh_fps']:>10.0f} {r['inproc_over_zenoh'] or 0:>6.2f}"
                      f" {r['inproc_over_zenoh_per_core'] or 0:>9.2f} {r['inproc']['render_cache_hit_rate'] or 0:>10.0%}")
     lines.append("ratio: in-process / Zenoh frames/s; per core: the same per CPU-second (body and controller"
-                 " processes together); target >= 2.5 per core (issue 12)")
+                 " processes together); target >= 2.5 per core (docs/scaling.md)")
     if before is not None:
         bm = before.get("machine", {})
         lines += ["", f"before ({bm.get('load_average')} load) -> now:"]

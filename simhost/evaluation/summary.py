@@ -1,4 +1,4 @@
-"""Summaries of trial lines (docs/model.md §8, "Memory consolidation"): the paper's
+"""Summaries of trial lines (docs/model.md §8 "Task, metrics, robots", §5 "Memory across trials"): the paper's
 table (SR, SPL, collisions of A1, A2, first, learnt, CP, OL), on all and on hard episodes,
 the paper's figures beside ours, the trials until learning ended (Fig. S1), and the
 robustness sweep's table. Pure functions of the lines of `evaluation.trial_line`; no plotting.

@@ -1,4 +1,4 @@
-"""The robustness sweep (docs/model.md §8 "Motor perturbation"): one velocity-robot episode, the full
+"""The robustness sweep (docs/model.md §6 "Motor perturbation", §10 V10 and V12): one velocity-robot episode, the full
 model and A2, 20 trials each (never ended early: the motor noise makes trials differ), over
 σ_ω × b_ω. One job per grid cell; trial k of both variants gets motor-noise seed `seed + k − 1`
 (a paired comparison).

@@ -3,7 +3,7 @@ any link to a controller: `simhost.transport.body_link` (Zenoh, another process)
 `simhost.transport.inproc` (this process). This is the one trial loop: `simhost run`, the
 benchmark, the sweep, the profiler and the investigation scripts all run their trials here.
 
-Lockstep: frame n is published, the world steps only after command n (DESIGN.md "Timing").
+Lockstep: frame n is published, the world steps only after command n (docs/protocol.md §4 "Timing").
 Real time: the world steps at `rate_hz` of wall-clock time; the newest command with a newer seq
 wins. A command drives the robot only while fresh: until the period it drives would end more
 than `deadman_s` after the frame it answers was captured; with no fresh command the robot is

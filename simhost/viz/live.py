@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import queue
 import signal
 import sys
@@ -139,6 +140,22 @@ def serve(args: argparse.Namespace, stop: threading.Event, log: logging.Logger) 
     return counts
 
 
+def stop_when_orphaned(stop: threading.Event, log: logging.Logger, every_s: float = 0.5) -> threading.Thread:
+    """Set `stop` when the process that started this one is gone (killed without a chance to stop
+    its child: the child is then re-parented), so a live view never outlives its run."""
+    parent = os.getppid()
+
+    def watch() -> None:
+        while not stop.wait(every_s):
+            if os.getppid() != parent:
+                log.warning("live view: the process that started it (pid %d) is gone; stopping", parent)
+                stop.set()
+
+    thread = threading.Thread(target=watch, name="parent-watch", daemon=True)
+    thread.start()
+    return thread
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m simhost.viz.live", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -161,6 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
+    stop_when_orphaned(stop, logging.getLogger("simhost.viz.live"))
     serve(args, stop, logging.getLogger("simhost.viz.live"))
     return 0
 

@@ -10,7 +10,7 @@
   conversion; collision = horizontal contact force on the base link in the last physics
   substep ≥ 100 N. Profile `scaled`: a 1.894 kg puck pushed by force-limited wheels; collision
   = mean over the substeps ≥ 2.70 N. Direction = that force's (pointing away from the obstacle).
-  Optional motor perturbation of both channels (docs/model.md, "Motor perturbation", V10).
+  Optional motor perturbation of both channels (docs/model.md §6 "Motor perturbation", V10).
 
 Only this module and `engine.py` call pybullet. Robot bodies carry no visual shape: the camera
 sits at the body's centre and sees the room.
@@ -350,7 +350,7 @@ class VelocitySettings:
     # collision sensing (docs/model.md §10 V9)
     collision_sensor: CollisionSensor = "last_substep"  # or "substep_mean": the mean over the control step's substeps
     collision_force: float | None = FREIGHT_COLLISION_FORCE  # [N] F_c; None: 100 N × mass / 70.13 kg
-    # motor perturbation (docs/model.md §8 "Motor perturbation", V10), our sign: angular positive = counter-clockwise
+    # motor perturbation (docs/model.md §6 "Motor perturbation", V10), our sign: angular positive = counter-clockwise
     sigma_v: float = 0.0  # [-] σ_v of the lognormal linear-command noise
     bias_v: float = 0.0  # [-] b_v added to the linear command before the noise
     sigma_omega: float = 0.0  # [-] σ_ω of the lognormal angular-command noise

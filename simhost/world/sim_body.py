@@ -28,7 +28,7 @@ class SimBodySettings:
     fov_deg: float = 90.0
     camera: bool = True  # False: frames carry a 1×1 black image, nothing is rendered (for agents
     # that never look, A1 and A2: their runs then cost no rendering)
-    sigma_omega: float = 0.0  # velocity robot: σ_ω of the angular motor noise (docs/model.md §8 "Motor perturbation", V10)
+    sigma_omega: float = 0.0  # velocity robot: σ_ω of the angular motor noise (docs/model.md §6 "Motor perturbation", V10)
     bias_omega: float = 0.0  # velocity robot: b_ω, our sign (positive = counter-clockwise)
     sigma_v: float = 0.0  # velocity robot: σ_v of the linear motor noise (V10)
     bias_v: float = 0.0  # velocity robot: b_v

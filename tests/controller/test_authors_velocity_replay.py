@@ -1,4 +1,4 @@
-"""The authors' velocity A2, replayed open loop (docs/model.md "Published profile", V2, V5, V10).
+"""The authors' velocity A2, replayed open loop (docs/model.md §10, V2, V5, V10).
 
 `tests/data/reference/authors_velocity_a2_openloop.json` holds, for 10 standard velocity episodes,
 what the authors' iGibson A2 saw each frame (pose, collision flag, push direction) and the command

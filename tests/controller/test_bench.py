@@ -13,10 +13,12 @@ def test_bench_smoke(tmp_path):
     from controller import bench
 
     path = tmp_path / "out" / "bench.json"
-    assert bench.main(["--steps", "60", "--naive-steps", "2", "--growth-steps", "60",
+    # --naive-steps past the first collision (frame 50), so the naive oracle's escape runs too
+    assert bench.main(["--steps", "60", "--naive-steps", "70", "--growth-steps", "60",
                        "--json", str(path)]) == 0
     result = json.loads(path.read_text())
     assert result["fast"]["n"] == 60 and result["arena_bytes"] <= 4 * 1024 * 1024
+    assert result["n_kc"] == 10_000  # the velocity profile's MB (V7)
     assert result["ratio_p50"] > 1.0
     assert set(result["stages_p50_us"]) == {"vision", "pn_to_kc", "kwta", "mbon", "cx"}
 
