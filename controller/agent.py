@@ -48,6 +48,14 @@ class StepOutput:
     learned: tuple[int, int]  # (d_L, d_R): DANs whose depression was applied this frame
 
 
+def escape_rules(rules: AgentSettings, motor: str) -> cx.EscapeRules:
+    """The escape rules of settings filled in for `motor` (`AgentSettings.for_motor`)."""
+    return cx.EscapeRules(
+        motor=motor, tau_c_velocity=rules.tau_c_velocity, turn_deg=rules.discrete_turn_deg,
+        countdown=rules.rule("escape_countdown"), glancing=rules.rule("glancing_escape"),
+        tangent=rules.rule("tangent_formula"))
+
+
 class Agent:
     """Insect-inspired point-goal navigator (Lu & Webb's MB-CX model).
 
@@ -116,10 +124,7 @@ class Agent:
         self._tau_d = r.rule("tau_d")
         self._beta = float(r.rule("phi_lowpass"))
         self._escape_profile = r.rule("escape_profile")
-        self._escape_rules = cx.EscapeRules(
-            motor=motor, tau_c_velocity=r.tau_c_velocity, turn_deg=r.discrete_turn_deg,
-            countdown=r.rule("escape_countdown"), glancing=r.rule("glancing_escape"),
-            tangent=r.rule("tangent_formula"))
+        self._escape_rules = escape_rules(r, motor)
         self._filter_actions = motor == "discrete" and r.rule("discrete_action_filter") == "published"
         self._depress_first = r.rule("depress_before_read")
         self._end_learning_on_last_frame = r.rule("escape_end_learning") == "published"

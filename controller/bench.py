@@ -37,7 +37,7 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
 from controller import central_complex as cx  # noqa: E402
-from controller.agent import Agent, Observation, StepOutput  # noqa: E402
+from controller.agent import Agent, Observation, StepOutput, escape_rules  # noqa: E402
 from controller.mushroom_body import kwta  # noqa: E402
 from controller.settings import LEFT, RIGHT, AgentSettings  # noqa: E402
 from protocol.host_facts import machine_info as host_machine_info  # noqa: E402
@@ -176,10 +176,7 @@ class NaiveAgent:
         rules = agent.settings.for_motor("velocity")  # the rules the fast agent runs (velocity motor)
         self.tau_d = rules.rule("tau_d")
         self.escape_profile = rules.rule("escape_profile")
-        self.escape_rules = cx.EscapeRules(
-            motor="velocity", tau_c_velocity=rules.tau_c_velocity, turn_deg=rules.discrete_turn_deg,
-            countdown=rules.rule("escape_countdown"), glancing=rules.rule("glancing_escape"),
-            tangent=rules.rule("tangent_formula"))
+        self.escape_rules = escape_rules(rules, "velocity")
         self.history: list[tuple[np.ndarray, np.ndarray]] = []
         self.goal = (100.0, 0.0)
         self.t = -1
