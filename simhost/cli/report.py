@@ -9,8 +9,8 @@ import time
 from pathlib import Path
 
 from simhost.evaluation.results_report import write_report
+from simhost.transport.launch import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:

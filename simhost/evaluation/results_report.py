@@ -170,9 +170,10 @@ def bench_section(bench: Path, figures: Path, docs: Path, paper: dict | None, pr
 
 def _project_relative(path: str) -> str:
     """`path` relative to the project when it lies inside it (bench records absolute paths)."""
-    root = Path(__file__).resolve().parents[2]
+    from simhost.transport.launch import ROOT
+
     try:
-        return str(Path(path).resolve().relative_to(root))
+        return str(Path(path).resolve().relative_to(ROOT))
     except ValueError:
         return path
 
