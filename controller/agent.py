@@ -130,7 +130,7 @@ class Agent:
         self._end_learning_on_last_frame = r.rule("escape_end_learning") == "published"
         self._float32_compass = r.rule("compass_float32")
         self._mode_edges = r.rule("learning_events") == "mode_edges"
-        self._goal_side_at_end = r.rule("escape_end_side") == "goal_side"
+        self._end_side_rule = r.rule("escape_end_side")
         self._phi_in_escape = r.rule("phi_during_escape")
         self._phi_flip = r.rule("phi_goal_behind_flip")
 
@@ -233,7 +233,8 @@ class Agent:
         Within a frame: (1) the goal check; (2) the collision and escape events of this frame
         decide which DANs fire; (3) with ``depress_before_read`` (rule 6) their depression is
         applied first; (4) the view is coded and z read, φ computed (rules 2, V6); (5)
-        otherwise the depression is applied now; (6) the target and the motor command.
+        otherwise the depression is applied now, an escape's end taking its side from this
+        frame's steering error when V3 says so; (6) the target and the motor command.
         """
         if self._motor is None:
             raise RuntimeError("step before start_episode")
@@ -247,11 +248,13 @@ class Agent:
                               "stop", (0, 0))
         theta_goal = cx.goal_direction(obs.x, obs.y, gx, gy)
 
-        dan = self._escape_events(t, obs, theta_goal) if self._uses_escape else [0, 0]
-        learn = self._uses_mb and (dan[LEFT] or dan[RIGHT])
+        dan, ended = self._escape_events(t, obs, theta_goal) if self._uses_escape else ([0, 0], None)
         learned = (0, 0)
-        if learn and self._depress_first:  # the previous frame's view: not yet pushed
-            learned = self._learn(dan, self._tau_d - 1)
+        if self._depress_first:  # the previous frame's view (not yet pushed) and φ
+            if ended is not None:
+                self._fire_end_side(dan, ended, theta_goal, sigma, self._phi)
+            if self._uses_mb and (dan[LEFT] or dan[RIGHT]):
+                learned = self._learn(dan, self._tau_d - 1)
 
         z_l = z_r = 1.0
         phi = 0.0
@@ -262,8 +265,11 @@ class Agent:
                 phi_new *= cx.goal_behind_sign(theta_goal, sigma)
             phi = cx.lowpass(self._phi, phi_new, self._beta) if self._beta > 0.0 else phi_new
             self._phi = phi
-        if learn and not self._depress_first:
-            learned = self._learn(dan, self._tau_d)
+        if not self._depress_first:
+            if ended is not None:  # V3: this frame's steering error, this frame's φ
+                self._fire_end_side(dan, ended, theta_goal, sigma, phi)
+            if self._uses_mb and (dan[LEFT] or dan[RIGHT]):
+                learned = self._learn(dan, self._tau_d)
 
         esc = self._escape
         if esc is not None:
@@ -290,15 +296,18 @@ class Agent:
             linear, angular = _DISCRETE_COMMAND[action]
         return StepOutput(linear, angular, action, z_l, z_r, phi, mode, learned)
 
-    def _escape_events(self, t: int, obs: Observation, theta_goal: float) -> list[int]:
-        """Start, restart or end the escape for frame t; return the DANs (d_L, d_R) that fire.
+    def _escape_events(self, t: int, obs: Observation,
+                       theta_goal: float) -> tuple[list[int], cx.EscapePlan | None]:
+        """Start, restart or end the escape for frame t; return the DANs (d_L, d_R) that fire,
+        and the escape that ends on this frame (its end's DAN is chosen by ``_fire_end_side``,
+        once φ is known), else None.
 
         Paper: every collision fires its side's DAN and (re)starts the escape; the escape's end
         (first goal frame) fires the contralateral DAN. Rule 7: that end fires on the escape's
         last frame instead (a countdown of 1), if the escape has a countdown at all. Rule V2:
         only mode edges learn — a collision that starts an escape (side by the sign of the
-        push, none when exactly ahead/behind), and the escape's end (side by V3's goal rule or
-        contralateral); a collision during an escape restarts it and learns nothing.
+        push, none when exactly ahead/behind), and the escape's end (side by V3's steering
+        error or contralateral); a collision during an escape restarts it and learns nothing.
         """
         dan = [0, 0]
         esc = self._escape
@@ -312,25 +321,29 @@ class Agent:
             else:
                 dan[cx.collision_side(obs.collision_direction, obs.heading)] = 1  # ipsilateral
             self._escape = plan
-            return dan
+            return dan, None
         if esc is None:
-            return dan
+            return dan, None
         j = t - esc.t_c
         ends_here = (j == esc.frames - 1 and j >= 1) if self._end_learning_on_last_frame \
             else j >= esc.frames
-        if ends_here:
-            side = self._end_side(esc, theta_goal, obs.heading)
-            if side is not None:
-                dan[side] = 1
         if j >= esc.frames:
             self._escape = None
-        return dan
+        return dan, (esc if ends_here else None)
 
-    def _end_side(self, esc: cx.EscapePlan, theta_goal: float, sigma: float) -> int | None:
-        """The DAN an escape's end fires: contralateral to the collision, or rule V3's."""
-        if self._goal_side_at_end:
-            return cx.goal_side(theta_goal, sigma)
-        return 1 - esc.side
+    def _fire_end_side(self, dan: list[int], esc: cx.EscapePlan, theta_goal: float, sigma: float,
+                       phi: float) -> None:
+        """Fire the DAN of an escape's end: contralateral to the collision (paper), or by rule
+        V3 the side of the steering error towards the goal, wrap(θ* + φ − σ) ("steering_error",
+        the authors' code) or wrap(θ* − σ) ("goal_side", the bearing alone)."""
+        if self._end_side_rule == "steering_error":
+            side = cx.steering_side(theta_goal, sigma, phi)
+        elif self._end_side_rule == "goal_side":
+            side = cx.goal_side(theta_goal, sigma)
+        else:
+            side = 1 - esc.side
+        if side is not None:
+            dan[side] = 1
 
     def _learn(self, dan: list[int], back: int) -> tuple[int, int]:
         """Depress each MBON whose DAN fired for the view ``back`` frames behind the newest."""

@@ -121,9 +121,16 @@ def push_side(gamma_c: float, sigma: float) -> int | None:
 
 
 def goal_side(theta_goal: float, sigma: float) -> int | None:
-    """Rule V3: the MBON depressed at an escape's end from the sign of the steering error
-    towards the goal: positive (goal to the left) → LEFT, negative → RIGHT, 0 → none."""
-    err = wrap_angle(theta_goal - sigma)
+    """Rule V3 read as the goal bearing alone (``escape_end_side="goal_side"``): the side of
+    wrap(θ* − σ), as ``steering_side`` with φ = 0."""
+    return steering_side(theta_goal, sigma, 0.0)
+
+
+def steering_side(theta_goal: float, sigma: float, phi: float) -> int | None:
+    """Rule V3 (the authors' iGibson code): the MBON depressed at an escape's end from the sign of
+    the whole steering error of that frame, wrap(θ* + φ − σ), φ being the MB's modulation with
+    the goal-behind flip (V6): positive (target to the left) → LEFT, negative → RIGHT, 0 → none."""
+    err = wrap_angle(theta_goal + phi - sigma)
     if err == 0.0:
         return None
     return LEFT if err > 0.0 else RIGHT

@@ -17,7 +17,8 @@ variant    behaviour (docs/model.md "Ablations")
 
 Profiles (``controller/profiles.py`` has the rule-by-rule table). ``profile="published"`` (the
 default) is the authors' released implementation, per frame; ``profile="paper"`` the paper's
-text. Every rule is also a setting of its own whose default ``None`` means "as the profile says
+text; ``profile="mbcx"`` the project's own (the published rules plus the choices of ours that
+measured better, each on its robot). Every rule is also a setting of its own whose default ``None`` means "as the profile says
 for this motor"; a value overrides the profile for that rule only. ``for_motor(motor)`` returns
 the settings with every rule filled in, which is what the agent runs; ``overrides(motor)`` names
 the rules that differ from the profile (recorded with every run).
@@ -55,7 +56,7 @@ ACTION_FILTERS = ("none", "published")
 PAPER_OR_PUBLISHED = ("paper", "published")
 PN_MAPPINGS = ("squared", "published", "signed")
 LEARNING_EVENTS = ("paper", "mode_edges")
-ESCAPE_END_SIDES = ("contralateral", "goal_side")
+ESCAPE_END_SIDES = ("contralateral", "steering_error", "goal_side")
 TANGENT_FORMULAS = ("perpendicular", "authors")
 MOTOR_KINDS = profiles.MOTORS
 
@@ -97,7 +98,7 @@ class AgentSettings:
     compass_float32: bool | None = None  # rule 8: the goal bearing in float32, as Habitat's sensor
     pn_mapping: str | None = None  # rule 9 / V8: "squared" | "published" (uint8) | "signed"
     learning_events: str | None = None  # V2: "paper" (every collision) | "mode_edges"
-    escape_end_side: str | None = None  # V3: "contralateral" | "goal_side"
+    escape_end_side: str | None = None  # V3: "contralateral" | "steering_error" | "goal_side" (bearing alone)
     history_padding: bool | None = None  # V4: views before the first are the first view
     tangent_formula: str | None = None  # V5 (a bug of theirs): "perpendicular" | "authors"
     phi_during_escape: bool | None = None  # V5: φ added to the escape target

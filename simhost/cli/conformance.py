@@ -1,8 +1,11 @@
 """`python -m simhost conformance`: the full model against the authors' own agents on our scenes.
 
-Trial 1 of the 43 discrete episodes the authors' agents were run on (A2, and the full model once
-per MB seed), and learning (≤ 10 trials) on the first 13; the tables beside the authors' figures
-and the checks of `simhost.evaluation.conformance`. In parallel, resumable (`<out>/trials.jsonl`).
+`--robot discrete` (the default): trial 1 of the 43 discrete episodes the authors' agents were run
+on (A2, and the full model once per MB seed), and learning (≤ 10 trials) on the first 13; the
+tables beside the authors' figures and the checks of `simhost.evaluation.conformance`.
+`--robot velocity`: the 30 random-pair episodes the authors' iGibson agents were run on, A2 and
+the full model over 5 trials per MB seed, SR, collisions and path length by trial beside theirs
+(`simhost.evaluation.velocity_conformance`). In parallel, resumable (`<out>/trials.jsonl`).
 Writes `<out>/conformance.md` and `conformance.json`. A benchmark: it prints, it does not assert.
 """
 
@@ -18,12 +21,17 @@ from simhost.evaluation.bench import session_line, unfinished
 from simhost.evaluation.conformance import conformance_jobs, load_reference, markdown, summarise
 from simhost.evaluation.results_log import ResultsLog, read_lines
 from simhost.evaluation.runner import run_pending
+from simhost.evaluation import velocity_conformance
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("conformance", help="the full model against the authors' agents (43 discrete episodes)",
                             description=__doc__)
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="MB seeds (default 0 1 2)")
+    p.add_argument("--robot", choices=("discrete", "velocity"), default="discrete",
+                   help="discrete: the authors' 43 Habitat episodes; velocity: their 30 iGibson-agent episodes,"
+                        " by trial (default discrete)")
+    p.add_argument("--seeds", type=int, nargs="+", default=None,
+                   help="MB seeds (default 0 1 2 on the discrete robot, 0 1 on the velocity robot)")
     p.add_argument("--agent", type=agent_settings_arg, default={},
                    help='more controller settings for every run, as JSON, e.g. \'{"pn_mapping": "published"}\'')
     p.add_argument("--limit", type=int, default=None, help="the first N episodes only (a quick look)")
@@ -36,19 +44,37 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
-def _report(args: argparse.Namespace, reference: dict) -> int:
-    lines, agents = [], set()
+def _summary_text(args: argparse.Namespace, lines: list[dict], reference: dict, agent: dict) -> tuple[dict, str]:
+    note = f"{agent.get('profile', 'published')} profile" + (f", {json.dumps(agent)}" if agent else "")
+    if args.robot == "velocity":
+        summary = velocity_conformance.summarise(lines, reference)
+        return summary, velocity_conformance.markdown(summary, note)
+    summary = summarise(lines, reference)
+    return summary, markdown(summary, reference, note)
+
+
+def _reference(args: argparse.Namespace) -> dict:
+    return velocity_conformance.load_reference() if args.robot == "velocity" else load_reference()
+
+
+def _report(args: argparse.Namespace) -> int:
+    lines, agents, robots = [], set(), set()
     for source in args.sources:
         run_file = source / "run.json"
         if not run_file.exists():
             raise SystemExit(f"conformance: --from {source}: no run.json (not a `conformance --out` directory)")
-        agents.add(json.dumps(json.loads(run_file.read_text()).get("agent", {}), sort_keys=True))
+        settings = json.loads(run_file.read_text())
+        agents.add(json.dumps(settings.get("agent", {}), sort_keys=True))
+        robots.add(settings.get("robot", "discrete"))
         lines += read_lines(source / "trials.jsonl")
     if len(agents) > 1:
         raise SystemExit(f"conformance: --from: the directories ran other settings ({sorted(agents)})")
+    if len(robots) > 1:
+        raise SystemExit(f"conformance: --from: the directories ran other robots ({sorted(robots)})")
+    args.robot = robots.pop()
+    reference = _reference(args)
     agent = json.loads(agents.pop())
-    summary = summarise(lines, reference)
-    text = markdown(summary, reference, "published profile" + (f", {json.dumps(agent)}" if agent else ""))
+    summary, text = _summary_text(args, lines, reference, agent)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "conformance.md").write_text(text)
     (args.out / "conformance.json").write_text(json.dumps({"agent": agent, **summary}, indent=1) + "\n")
@@ -57,21 +83,27 @@ def _report(args: argparse.Namespace, reference: dict) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.seeds is None:
+        args.seeds = [0, 1] if args.robot == "velocity" else [0, 1, 2]
     if args.sources:
-        return _report(args, load_reference())
+        return _report(args)
+    reference = _reference(args)
     if "variant" in args.agent or "seed" in args.agent:
         raise SystemExit("conformance: --agent: variant and seed are set by each run (A2, s<N>); leave them out")
-    reference = load_reference()
-    jobs = conformance_jobs(reference, tuple(args.seeds), args.frames, args.agent, args.limit)
+    if args.robot == "velocity":
+        jobs = velocity_conformance.velocity_conformance_jobs(reference, tuple(args.seeds), args.frames, args.agent,
+                                                              args.limit)
+    else:
+        jobs = conformance_jobs(reference, tuple(args.seeds), args.frames, args.agent, args.limit)
     results = ResultsLog(args.out, {"kind": "conformance", "frames": args.frames, "seeds": list(args.seeds),
+                                    **({"robot": "velocity"} if args.robot == "velocity" else {}),
                                     **({"agent": args.agent} if args.agent else {})})
-    print(f"conformance: {len(jobs)} episodes × (A2 + {len(args.seeds)} MB seeds), {args.workers} workers → {args.out}")
+    print(f"conformance ({args.robot}): {len(jobs)} episodes × (A2 + {len(args.seeds)} MB seeds),"
+          f" {args.workers} workers → {args.out}")
     stats = run_pending(jobs, results, pool_settings(args, args.out), backend=args.backend, address=args.address)
     keys = {j.key for j in jobs}
     lines = [line for line in read_lines(results.trials_path) if line["key"] in keys]
-    summary = summarise(lines, reference)
-    note = "published profile" + (f", {json.dumps(args.agent)}" if args.agent else "")
-    text = markdown(summary, reference, note)
+    summary, text = _summary_text(args, lines, reference, args.agent)
     (args.out / "conformance.md").write_text(text)
     (args.out / "conformance.json").write_text(json.dumps({"agent": args.agent, **summary}, indent=1) + "\n")
     print(text)

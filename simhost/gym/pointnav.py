@@ -49,6 +49,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from controller.profiles import PROFILES
 from protocol.messages import CHANNELS, Collision, Command, Frame
 from simhost.gym.trial_runner import TrialRunner
 from simhost.task.datasets import standard_dataset
@@ -77,8 +78,8 @@ class PointNavEnv(gym.Env):
                  profile: str = "published") -> None:
         if robot not in ("discrete", "velocity"):
             raise ValueError(f"robot: expected 'discrete' or 'velocity', got {robot!r}")
-        if profile not in ("published", "paper"):
-            raise ValueError(f"profile: expected 'published' or 'paper', got {profile!r}")
+        if profile not in PROFILES:
+            raise ValueError(f"profile: expected one of {list(PROFILES)}, got {profile!r}")
         # the trial rule of `simhost run` for an agent of this profile (metrics.success_rule_for)
         self.success_rule, self.stop_radius = success_rule_for(robot, profile)
         if render_mode not in (None, "rgb_array"):

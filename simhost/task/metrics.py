@@ -31,6 +31,8 @@ from typing import Literal
 
 import numpy as np
 
+from controller.profiles import base_profile
+
 SuccessRule = Literal["stop_within", "centre_within", "end_within"]
 Outcome = Literal["success", "timeout", "aborted"]
 CollisionCounting = Literal["events", "frames"]
@@ -45,13 +47,15 @@ MAX_FRAMES = 500  # frames per trial (docs/model.md)
 def success_rule_for(robot: str, profile: str = "published") -> tuple[SuccessRule, float | None]:
     """(success rule, stop radius [m] or None) of a robot's trials (module table): Habitat's stop
     for the discrete robot; for the velocity robot the authors' iGibson end (V11: stop inside the
-    robot's radius, score the final position) under the published profile, "centre_within" under
-    the paper's."""
+    robot's radius, score the final position) under the profiles that follow the published code,
+    "centre_within" under the paper's (`controller.profiles.base_profile`)."""
     if robot == "discrete":
         return "stop_within", None
     if robot != "velocity":
         raise ValueError(f"robot: expected 'discrete' or 'velocity', got {robot!r}")
-    return ("end_within", VELOCITY_STOP_RADIUS) if profile == "published" else ("centre_within", None)
+    if base_profile(profile) == "published":
+        return "end_within", VELOCITY_STOP_RADIUS
+    return "centre_within", None
 
 
 def path_length(points: np.ndarray | Sequence[Sequence[float]]) -> float:

@@ -61,9 +61,9 @@ def test_round_trip_same_checksum_same_behaviour(trained, frames, tmp_path):
 def test_reset_memory_false_keeps_a_loaded_memory(trained, tmp_path):
     path = tmp_path / "m.mbcx"
     trained.save_memory(path)
-    robot = Agent(SETTINGS)
+    robot = Agent(SETTINGS, motor="velocity")  # the arena the memory was made on (V8's mapping)
     robot.load_memory(path)
-    robot.start_episode((3.0, 3.0), 0.2, "discrete", reset_memory=False)
+    robot.start_episode((3.0, 3.0), 0.2, "velocity", reset_memory=False)
     assert robot.memory_checksum() == trained.memory_checksum()
 
 

@@ -69,7 +69,7 @@ def test_not_a_mapping():
         ({"n_kc": True}, r"n_kc: expected int, got bool True"),
         ({"k": 0}, r"k: expected int in \[1, ∞\], got 0"),
         ({"n_kc": 32000, "k": 40000}, r"k: expected int in \[1, 32000\], got 40000"),
-        ({"profile": "habitat"}, r"profile: expected one of \['published', 'paper'\]"),
+        ({"profile": "habitat"}, r"profile: expected one of \['published', 'paper', 'mbcx'\]"),
         ({"pn_mapping": "cubed"}, r"pn_mapping: expected one of"),
         ({"glancing_escape": 1}, r"glancing_escape: expected bool, got int 1"),
         ({"tangent_formula": "tangent"}, r"tangent_formula: expected one of"),

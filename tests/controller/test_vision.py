@@ -10,10 +10,12 @@ from controller.vision import Vision
 from tests.controller.images import structured_image
 
 
+SQUARED = AgentSettings(pn_mapping="squared")  # docs/model-choices.md: the mapping of the mbcx profile
+
+
 @pytest.fixture(scope="module")
 def setup():
-    s = AgentSettings()
-    return Vision(s), MushroomBody(s)
+    return Vision(SQUARED), MushroomBody(SQUARED)
 
 
 @pytest.mark.parametrize("shape", [(64, 64, 3), (32, 32, 3), (96, 128, 3), (64, 64), (1, 1, 3)])
@@ -35,7 +37,7 @@ def test_pipeline_by_hand():
          - cv2.GaussianBlur(g, (0, 0), 2.0, borderType=cv2.BORDER_REFLECT))
     e = cv2.resize(d * d, (33, 33), interpolation=cv2.INTER_AREA)
     expected = (e / e.max()).reshape(-1)
-    got = Vision(AgentSettings())(img)
+    got = Vision(SQUARED)(img)
     assert np.allclose(got, expected, atol=1e-5)
     grid = got.reshape(33, 33)
     assert grid[:, 16:18].max() == pytest.approx(1.0, abs=1e-5)  # edge at column 16.5
