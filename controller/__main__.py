@@ -16,11 +16,12 @@ from controller.health import HealthReporter
 from controller.live_view import LiveViewError, live_view, loopback_endpoint
 from controller.node import ControllerNode, NodeSettings
 from controller.settings import AgentSettings
+from protocol.cli_errors import OneLineParser, UsageError, add_debug_option, run_main
 from protocol.transport import ZenohSettings
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="python -m controller", description=__doc__)
+    p = OneLineParser(prog="python -m controller", description=__doc__)
     p.add_argument("--robot", default="robot0", help="robot id; keys live under mbcx/<robot>/")
     p.add_argument("--timing", choices=("lockstep", "realtime"), default="lockstep")
     p.add_argument("--rate", type=float, default=30.0, help="[Hz] real time: most frames answered per second")
@@ -43,6 +44,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--tracemalloc", action="store_true",
                    help="trace Python allocations from the start (the health file then reports the traced heap)")
     p.add_argument("--log-level", default="INFO")
+    add_debug_option(p)
     return p.parse_args(argv)
 
 
@@ -62,12 +64,12 @@ def main(argv: list[str] | None = None) -> int:
             memory_path=args.memory, agent=AgentSettings.from_mapping(json.loads(args.agent)),
             telemetry=not args.no_telemetry,
         )
-    except (ValueError, json.JSONDecodeError) as exc:
-        print(f"controller: bad setting: {exc}", file=sys.stderr)
-        return 2
+    except json.JSONDecodeError as exc:
+        raise UsageError(f"bad setting: --agent: not JSON ({exc.msg} at character {exc.pos})") from None
+    except ValueError as exc:
+        raise UsageError(f"bad setting: {exc}") from None
     if not args.health_every > 0:
-        print(f"controller: bad setting: --health-every: expected > 0 s, got {args.health_every}", file=sys.stderr)
-        return 2
+        raise UsageError(f"bad setting: --health-every: expected > 0 s, got {args.health_every}")
     if args.tracemalloc:
         tracemalloc.start()
     stop = threading.Event()
@@ -76,13 +78,11 @@ def main(argv: list[str] | None = None) -> int:
     with ExitStack() as stack:
         if args.live:
             if args.no_telemetry:
-                print("controller: --live shows the MB's telemetry: drop --no-telemetry", file=sys.stderr)
-                return 2
+                raise UsageError("--live shows the MB's telemetry: drop --no-telemetry")
             try:
                 stack.enter_context(live_view(loopback_endpoint(zenoh_settings.listen), args.robot, args.live_port))
             except LiveViewError as exc:
-                print(f"controller: {exc}", file=sys.stderr)
-                return 2
+                raise UsageError(str(exc)) from None
         node = ControllerNode(settings)
         if args.health_file:
             stack.enter_context(HealthReporter(args.health_file, lambda: asdict(node.stats), args.health_every))
@@ -91,4 +91,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("controller", main))

@@ -40,6 +40,7 @@ from controller import central_complex as cx  # noqa: E402
 from controller.agent import Agent, Observation, StepOutput, escape_rules  # noqa: E402
 from controller.mushroom_body import kwta  # noqa: E402
 from controller.settings import LEFT, RIGHT, AgentSettings  # noqa: E402
+from protocol.cli_errors import OneLineParser, add_debug_option, run_main  # noqa: E402
 from protocol.host_facts import machine_info as host_machine_info  # noqa: E402
 from protocol.host_facts import rss_bytes  # noqa: E402
 
@@ -320,7 +321,7 @@ def summary(r: dict[str, Any]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m controller.bench", description=__doc__,
+    parser = OneLineParser(prog="python -m controller.bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--json", metavar="PATH", help="also write the figures as JSON")
     parser.add_argument("--steps", type=int, default=3000, help="timed steps (default 3000)")
@@ -332,6 +333,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--n-kc", type=int, default=None, metavar="N",
                         help="Kenyon cells (k = N/100); default the velocity profile's 10 000; 32000 = the"
                              " paper's and the discrete robot's MB")
+    add_debug_option(parser)
     args = parser.parse_args(argv)
     if args.steps < 1 or args.naive_steps < 1 or args.growth_steps < 1:
         parser.error("--steps, --naive-steps and --growth-steps must be ≥ 1")
@@ -349,4 +351,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_main("controller.bench", main))

@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from protocol.cli_errors import OneLineParser, add_debug_option, run_main
 from protocol.messages import Collision, Command, EpisodeStart, TrialEnd, TrialStart
 from protocol.robot_link import Capture, RealtimeResult, RobotLink, RobotLinkSettings, run_realtime_trial
 from protocol.transport import ZenohSettings
@@ -242,7 +243,7 @@ def run_episode(link: RobotLink, robot: DiffDriveRobot, goal: tuple[float, float
 
 
 def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> int:
-    p = argparse.ArgumentParser(prog="robot_adapter.py", description=__doc__,
+    p = OneLineParser(prog="robot_adapter.py", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--robot", default="robot0", help="robot id: keys under mbcx/<robot>/")
     p.add_argument("--connect", action="append", default=None, help="controller endpoint (default tcp/127.0.0.1:7447)")
@@ -258,6 +259,7 @@ def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> 
     p.add_argument("--agent", default=None, help='agent settings as JSON, e.g. \'{"variant": "full"}\'')
     p.add_argument("--record", type=Path, default=None, help="record the run to this MCAP file")
     p.add_argument("--log-level", default="INFO")
+    add_debug_option(p)
     args = p.parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")
@@ -293,4 +295,4 @@ def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> 
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("robot_adapter.py", main))

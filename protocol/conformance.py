@@ -25,6 +25,9 @@ every frame, e.g. `--linear 0 --angular 0.5` to turn in place). Checks:
 - deadman (opt-in, it stops the robot): in the last part of the run no command is sent; the
   odometry must show motion before and stop changing within 300 ms + one frame period after.
 
+A body that ends its run inside the window (its token goes after its frames: a robot adapter's
+last trial ended) is judged on the time it ran, and the report says "ended after N frames".
+
 Uses only `protocol`, Zenoh and numpy, so a robot integrator runs it with the controller installed.
 Exit code 0 when every check passes, 1 otherwise.
 """
@@ -45,6 +48,7 @@ from typing import Literal
 import numpy as np
 import zenoh
 
+from protocol.cli_errors import OneLineParser, UsageError, add_debug_option, run_main
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
 from protocol.host_facts import machine_info
@@ -118,6 +122,7 @@ class Report:
     robot: str
     checks: list[Check]
     machine: dict
+    ended_after: int | None = None  # frames, when the body ended its run inside the window
 
     @property
     def ok(self) -> bool:
@@ -125,7 +130,7 @@ class Report:
 
     def as_dict(self) -> dict:
         return {"robot": self.robot, "ok": self.ok, "checks": [c.as_dict() for c in self.checks],
-                "machine": self.machine}
+                "ended_after_frames": self.ended_after, "machine": self.machine}
 
 
 def format_report(report: Report) -> str:
@@ -137,7 +142,8 @@ def format_report(report: Report) -> str:
         if c.failure_count > len(c.failures):
             lines.append(f"        ... and {c.failure_count - len(c.failures)} more")
     passed = sum(c.ok for c in report.checks)
-    lines.append(f"{'CONFORMS' if report.ok else 'DOES NOT CONFORM'}: {passed}/{len(report.checks)} checks passed")
+    ended = f" (the body ended after {report.ended_after} frames)" if report.ended_after is not None else ""
+    lines.append(f"{'CONFORMS' if report.ok else 'DOES NOT CONFORM'}{ended}: {passed}/{len(report.checks)} checks passed")
     return "\n".join(lines)
 
 
@@ -200,6 +206,10 @@ class ConformanceChecker:
         self.window_start: float | None = None
         self.stop_at: float | None = None  # commands stopped here (deadman phase)
         self.deadman_trial: _Trial | None = None
+        # The body may end its run inside the window (a robot adapter's last trial): it is judged
+        # on the time it ran, not failed for leaving. `ended_at`: when its token went after frames.
+        self.ended_at: float | None = None
+        self.cmd_matched = False  # a subscriber of <ns>/cmd was seen while the body ran
 
     # --- Zenoh callbacks: enqueue only ---------------------------------------------------------
 
@@ -223,7 +233,7 @@ class ConformanceChecker:
             try:
                 self._loop(body)
             finally:
-                matching = self._cmd_pub.matching_status.matching
+                matching = self.cmd_matched or self._cmd_pub.matching_status.matching
                 present, appeared, vanished = body.snapshot()
                 body.close()
                 token.undeclare()
@@ -246,6 +256,9 @@ class ConformanceChecker:
                 return
             if self.window_start is not None:
                 if now >= self.window_start + s.seconds:
+                    return
+                if not body.present and self.arrivals:  # the body ended its run: judge what it ran
+                    self.ended_at = now
                     return
                 if s.check_deadman and self.stop_at is None and now >= self.window_start + s.seconds - s.deadman_window_s:
                     self.stop_at, self.deadman_trial = now, self.trial
@@ -335,6 +348,8 @@ class ConformanceChecker:
                                      f" at seq {frame.seq}")
         trial.last, trial.last_payload = frame, payload
         trial.frames += 1
+        if not self.cmd_matched:
+            self.cmd_matched = self._cmd_pub.matching_status.matching
         self.arrivals.append(arrived)
         self.body_t.append(frame.t)
         trial.poses.append((arrived, frame.x, frame.y, frame.heading))
@@ -371,13 +386,20 @@ class ConformanceChecker:
 
     def _judge_liveliness(self, present: bool, appeared: int, vanished: int, matching: bool) -> None:
         c = self.c_live
-        c.figures = {"appeared": appeared, "vanished": vanished, "subscribes_cmd": matching}
+        c.figures = {"appeared": appeared, "vanished": vanished, "subscribes_cmd": matching,
+                     "ended_after_frames": len(self.arrivals) if self.ended_at is not None else None}
+        if self.ended_at is not None:  # one vanishing, after its frames: the body's run ended
+            vanished -= 1
         if appeared and vanished:
             c.fail(f"the body's token vanished {vanished} time(s) during the check")
         if appeared and not matching:
             c.fail(f"no subscriber of {self.keys.cmd} matched the checker's command publisher")
         c.summary = (f"token {self.keys.alive_body} present, cmd subscribed" if c.ok and appeared
                      else c.summary or "see failures")
+        if self.ended_at is not None and self.window_start is not None:
+            c.summary += (f"; the body ended after {len(self.arrivals)} frames"
+                          f" ({self.ended_at - self.window_start:.1f} s of the {self.s.seconds:g} s window),"
+                          " judged on those")
 
     def _report(self) -> Report:
         s = self.s
@@ -404,7 +426,8 @@ class ConformanceChecker:
         if s.check_deadman:
             self._judge_deadman()
             checks.append(self.c_deadman)
-        return Report(robot=s.robot, checks=checks, machine=machine_info())
+        return Report(robot=s.robot, checks=checks, machine=machine_info(),
+                      ended_after=len(self.arrivals) if self.ended_at is not None else None)
 
     def _judge_rate(self) -> None:
         s = self.s
@@ -475,7 +498,7 @@ def check_body(settings: ConformanceSettings) -> Report:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m protocol.conformance", description=__doc__,
+    p = OneLineParser(prog="python -m protocol.conformance", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     d = ConformanceSettings()
     p.add_argument("--robot", default=d.robot, help="robot id: keys under mbcx/<robot>/")
@@ -499,6 +522,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--action", default=d.action)
     p.add_argument("--json", type=Path, default=None, help="write the report as JSON here")
     p.add_argument("--log-level", default="WARNING")
+    add_debug_option(p)
     args = p.parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr)
     try:
@@ -513,8 +537,7 @@ def main(argv: list[str] | None = None) -> int:
             angular=args.angular, action=args.action,
         )
     except ValueError as exc:
-        print(f"conformance: bad setting: {exc}", file=sys.stderr)
-        return 2
+        raise UsageError(f"bad setting: {exc}") from None
     report = check_body(settings)
     print(format_report(report))
     if args.json:
@@ -524,4 +547,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("protocol.conformance", main))

@@ -33,6 +33,7 @@ from typing import Any, Iterator, Mapping
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
+from protocol.cli_errors import UsageError
 from protocol.codec import COLLISION_SCHEMA, CONSOLIDATION_SCHEMA, SCHEMAS
 from protocol.keys import Keys
 from protocol.messages import (
@@ -228,13 +229,18 @@ class Recording:
 
 
 def read_recording(path: str | Path) -> Recording:
-    """All entries of an MCAP recording, in log-time order, and its `mbcx` metadata."""
+    """All entries of an MCAP recording, in log-time order, and its `mbcx` metadata; UsageError
+    naming the file when it is not a readable MCAP file (OSError when it cannot be opened)."""
     with open(path, "rb") as f:
-        reader = make_reader(f)
-        metadata: dict[str, str] = {}
-        for record in reader.iter_metadata():
-            if record.name == METADATA_NAME:
-                metadata = dict(record.metadata)
-        entries = [Entry(channel.topic, message.log_time, bytes(message.data), message.sequence)
-                   for _, channel, message in reader.iter_messages(log_time_order=True)]
+        try:
+            reader = make_reader(f)
+            metadata: dict[str, str] = {}
+            for record in reader.iter_metadata():
+                if record.name == METADATA_NAME:
+                    metadata = dict(record.metadata)
+            entries = [Entry(channel.topic, message.log_time, bytes(message.data), message.sequence)
+                       for _, channel, message in reader.iter_messages(log_time_order=True)]
+        except Exception as exc:  # the mcap reader's errors have no common base (struct.error, its own, EOF)
+            raise UsageError(f"{path}: not a readable MCAP recording ({type(exc).__name__}: {exc});"
+                             " give a file written by `simhost record` or `run --record`") from exc
     return Recording(metadata, entries)

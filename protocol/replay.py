@@ -25,6 +25,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Literal
 
+from protocol.cli_errors import OneLineParser, add_debug_option, run_main
 from protocol.codec import decode
 from protocol.errors import ProtocolError
 from protocol.keys import Keys
@@ -199,7 +200,7 @@ def format_report(report: ReplayReport) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m protocol.replay", description=__doc__,
+    p = OneLineParser(prog="python -m protocol.replay", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("recording", type=Path)
     p.add_argument("--connect", action="append", default=None,
@@ -211,6 +212,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--allow-remote", action="store_true")
     p.add_argument("--json", type=Path, default=None)
     p.add_argument("--log-level", default="WARNING")
+    p.add_argument("--wait", type=float, default=30.0, metavar="SECONDS", help="[s] for the controller to appear")
+    add_debug_option(p)
     args = p.parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr)
     recording = read_recording(args.recording)
@@ -218,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
     connect = tuple(args.connect) if args.connect is not None else (() if args.listen else ("tcp/127.0.0.1:7447",))
     zenoh = ZenohSettings(connect=connect, listen=tuple(args.listen), config_file=args.zenoh_config,
                           allow_remote=args.allow_remote)
-    with RobotLink(RobotLinkSettings(robot=robot, zenoh=zenoh, wait_controller_s=30.0)) as link:
+    with RobotLink(RobotLinkSettings(robot=robot, zenoh=zenoh, wait_controller_s=args.wait)) as link:
         link.wait_for_controller()
         report = replay(recording, link, args.frames, source=str(args.recording))
     print(format_report(report))
@@ -229,4 +232,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("protocol.replay", main))

@@ -26,6 +26,7 @@ from typing import Callable
 import numpy as np
 import zenoh
 
+from protocol.cli_errors import UsageError
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
 from protocol.keys import Keys
@@ -43,6 +44,11 @@ class LinkError(RuntimeError):
 
 class ControllerVanished(LinkError):
     """The controller's liveliness token disappeared (it died or was stopped)."""
+
+
+class ControllerAbsent(LinkError, UsageError):
+    """No controller appeared within the wait: an ordinary mistake at a command line (nothing
+    started there, or another endpoint or robot id), so one line naming where it looked."""
 
 
 class LockstepTimeout(LinkError):
@@ -197,9 +203,11 @@ class RobotLink:
         give_up = time.monotonic() + s.wait_controller_s
         while not self.controller.wait(True, timeout=min(s.wait_report_s, max(0.0, give_up - time.monotonic()))):
             if time.monotonic() >= give_up:
-                raise LinkError(
+                raise ControllerAbsent(
                     f"robot {s.robot}: no controller appeared on {self.keys.alive_controller} within"
-                    f" {s.wait_controller_s:.0f} s (connect {list(z.connect)}, listen {list(z.listen)})"
+                    f" {s.wait_controller_s:.0f} s (connect {list(z.connect)}, listen {list(z.listen)}):"
+                    " start one there (python -m controller --listen ENDPOINT --robot ID), check the endpoint"
+                    " and robot id, or wait longer (--wait SECONDS)"
                 )
             self.log.info("waiting for the controller: no liveliness token on %s yet (connect %s, listen %s)",
                           self.keys.alive_controller, list(z.connect), list(z.listen))

@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import zenoh
 
+from protocol.cli_errors import UsageError
+
 LOOPBACK_HOSTS = ("localhost",)
 
 
@@ -42,18 +44,18 @@ class ZenohSettings:
 
 
 def check_endpoint(endpoint: str, allow_remote: bool = False) -> None:
-    """Raise ValueError unless `endpoint` is a Zenoh locator on loopback (or a unix socket)."""
+    """Raise UsageError (a ValueError) unless `endpoint` is a Zenoh locator on loopback (or a unix socket)."""
     proto, sep, address = endpoint.partition("/")
     if not sep or not address:
-        raise ValueError(f"endpoint: expected '<proto>/<address>', got {endpoint!r}")
+        raise UsageError(f"endpoint: expected '<proto>/<address>', got {endpoint!r}")
     if proto == "unixsock-stream":
         return
     if proto not in ("tcp", "udp", "tls", "quic"):
-        raise ValueError(f"endpoint: unsupported protocol {proto!r} in {endpoint!r}")
+        raise UsageError(f"endpoint: unsupported protocol {proto!r} in {endpoint!r}")
     host, _, port = address.rpartition(":")
     host = host.strip("[]")
     if not port.isdigit():
-        raise ValueError(f"endpoint: expected host:port, got {endpoint!r}")
+        raise UsageError(f"endpoint: expected host:port, got {endpoint!r}")
     if allow_remote:
         return
     if host in LOOPBACK_HOSTS:
@@ -63,8 +65,9 @@ def check_endpoint(endpoint: str, allow_remote: bool = False) -> None:
             return
     except ValueError:
         pass
-    raise ValueError(
-        f"endpoint: {endpoint!r} is not on loopback; pass allow_remote=True (deployments) to use it"
+    raise UsageError(
+        f"endpoint: {endpoint!r} is not on loopback; pass --allow-remote (allow_remote=True in code;"
+        " deployments only) to use it"
     )
 
 
@@ -122,9 +125,32 @@ def check_file_config(config: zenoh.Config, source: str, allow_remote: bool = Fa
                 raise ValueError(f"{source}: {key}: {exc}") from None
 
 
+class AddressError(UsageError):
+    """A session could not open: an endpoint busy, nothing listening at the one to connect to, or
+    refused; the message names the endpoint and what to do."""
+
+
 def open_session(settings: ZenohSettings) -> zenoh.Session:
-    """Open a session; the caller closes it (`with open_session(...) as s:`)."""
-    return zenoh.open(make_config(settings))
+    """Open a session; the caller closes it (`with open_session(...) as s:`). AddressError when
+    Zenoh refuses (a busy listen endpoint, no peer at a client's connect endpoint)."""
+    config = make_config(settings)
+    try:
+        return zenoh.open(config)
+    except zenoh.ZError as exc:
+        raise AddressError(address_problem(settings, str(exc))) from exc
+
+
+def address_problem(settings: ZenohSettings, error: str) -> str:
+    """One line for Zenoh's refusal to open a session: which endpoint, and what to do."""
+    if "Address already in use" in error:
+        busy = [e for e in settings.listen if e.rsplit(":", 1)[-1] in error] or list(settings.listen)
+        return (f"cannot listen on {', '.join(busy)}: the address is in use (another controller, router or"
+                " body is there): stop it, or choose another endpoint (e.g. --listen tcp/127.0.0.1:7450)")
+    if "Unable to connect" in error:
+        return (f"nothing listens at {', '.join(settings.connect)}: start that process first (a controller,"
+                " or a router: python -m simhost.transport.router --listen ENDPOINT), or check the endpoint")
+    return (f"Zenoh could not open a session (listen {list(settings.listen)}, connect {list(settings.connect)}):"
+            f" {error.split(' at /')[0]}")
 
 
 @dataclass

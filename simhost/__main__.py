@@ -6,10 +6,11 @@ work lives in the layer it belongs to (`world`, `task`, `transport`, `evaluation
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import logging
 import sys
+
+from protocol.cli_errors import OneLineParser, add_debug_option, run_main
 
 # In the order `--help` lists them.
 COMMANDS = ("run", "episodes", "kinematic", "bench", "sweep", "report", "bench_speed", "bench_scaling", "profile",
@@ -17,8 +18,9 @@ COMMANDS = ("run", "episodes", "kinematic", "bench", "sweep", "report", "bench_s
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m simhost", description=__doc__)
+    parser = OneLineParser(prog="python -m simhost", description=__doc__)
     parser.add_argument("--log-level", default="INFO")
+    add_debug_option(parser)
     commands = parser.add_subparsers(dest="command", required=True)
     for name in COMMANDS:
         importlib.import_module(f"simhost.cli.{name}").add_parser(commands)
@@ -29,4 +31,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("simhost", main))

@@ -43,12 +43,13 @@ from deploy.ros2.rmw_zenoh import (DEFAULT_QOS, PUBLISHER, SENSOR_QOS, SUBSCRIPT
 from deploy.ros2.ros_messages import (IMAGE, ODOMETRY, TWIST, VECTOR3_STAMPED, Pose2D, decode_collision,
                                       decode_image, decode_odometry, encode_twist, type_hash)
 from deploy.robot_adapter import run_episode
+from protocol.cli_errors import OneLineParser, UsageError, add_debug_option
 from protocol.codec import decode
 from protocol.errors import ProtocolError
 from protocol.messages import Collision, Command, Frame
 from protocol.rejects import RejectCounter
 from protocol.robot_link import Capture, RobotLink, RobotLinkSettings
-from protocol.transport import ZenohSettings, declare_alive, open_session
+from protocol.transport import AddressError, ZenohSettings, declare_alive, open_session
 
 log = logging.getLogger("ros2_adapter")
 
@@ -107,14 +108,20 @@ class Newest:
     received: int = 0  # good messages
 
 
+class SensorsAbsent(RuntimeError, UsageError):
+    """No image or odometry came within the sensor timeout: one line naming the topics."""
+
+
 class RosGraph:
     """The adapter's node in the ROS 2 graph: `with RosGraph(settings, zenoh_settings) as ros:`
     declares the node, its subscriptions and its /cmd_vel publisher (data keys and liveliness
     tokens as rmw_zenoh writes them), and keeps the newest image, pose and collision events."""
 
-    def __init__(self, settings: RosAdapterSettings, zenoh_settings: ZenohSettings) -> None:
+    def __init__(self, settings: RosAdapterSettings, zenoh_settings: ZenohSettings,
+                 wait_router_s: float = 60.0) -> None:
         self.settings = settings
         self.zenoh_settings = zenoh_settings
+        self.wait_router_s = wait_router_s  # [s] for the rmw_zenoh router; 0: for ever
         self.entities = entities(settings)
         self.rejects = RejectCounter(log)
         self._lock = threading.Condition()
@@ -126,7 +133,7 @@ class RosGraph:
 
     def __enter__(self) -> "RosGraph":
         s = self.settings
-        self.session = open_session(self.zenoh_settings)
+        self.session = open_when_router_listens(self.zenoh_settings, self.wait_router_s)
         self.node = NodeName(s.domain_id, str(self.session.info.zid()), 0, s.namespace, s.node_name)
         self._declared: list = []
         self.tokens = [self.node.node_token()]
@@ -203,7 +210,7 @@ class RosGraph:
             return image, self.pose.value, pushes
 
     def wait_for_sensors(self, timeout_s: float) -> None:
-        """Block until an image and a pose have come; RuntimeError naming what is missing and where."""
+        """Block until an image and a pose have come; SensorsAbsent naming what is missing and where."""
         deadline = time.monotonic() + timeout_s
         with self._lock:
             while self.image.value is None or self.pose.value is None:
@@ -211,7 +218,7 @@ class RosGraph:
                 if remaining <= 0:
                     missing = [f"{self.entities[r].topic} ({self.entities[r].key(self.settings.domain_id)})"
                                for r, n in (("camera", self.image), ("odom", self.pose)) if n.value is None]
-                    raise RuntimeError(
+                    raise SensorsAbsent(
                         f"no message on {', '.join(missing)} within {timeout_s:g} s (ROS side: {self.zenoh_settings.mode}"
                         f" {list(self.zenoh_settings.connect)}; rejected so far: {self.rejects.as_dict() or 'none'})")
                 self._lock.wait(min(remaining, 0.5))
@@ -384,6 +391,35 @@ def summary(robot: RosRobot, results, goal: tuple[float, float], radius: float) 
     }
 
 
+ROUTER_HINT = ("start the ROS 2 graph's router there: ros2 run rmw_zenoh_cpp rmw_zenohd (or, for a test without"
+               " ROS, the project's router: python -m simhost.transport.router --listen {endpoint})")
+
+
+def open_when_router_listens(zenoh_settings: ZenohSettings, wait_s: float, every_s: float = 5.0):
+    """The ROS-side session, waiting for the router as a robot's service must (it may start later):
+    says once, and then every `every_s`, where it looks and how to start one; UsageError naming the
+    endpoint after `wait_s` (0: wait for ever)."""
+    if zenoh_settings.mode != "client":
+        return open_session(zenoh_settings)
+    endpoint = ", ".join(zenoh_settings.connect)
+    started = last_said = time.monotonic()
+    said = False
+    while True:
+        try:
+            return open_session(zenoh_settings)
+        except AddressError:
+            now = time.monotonic()
+            if wait_s and now - started >= wait_s:
+                raise UsageError(f"no rmw_zenoh router at {endpoint} after {wait_s:g} s: "
+                                 + ROUTER_HINT.format(endpoint=zenoh_settings.connect[0])
+                                 + "; or wait longer (--wait SECONDS, 0: for ever)") from None
+            if not said or now - last_said >= every_s:
+                log.warning("waiting for the rmw_zenoh router at %s: %s", endpoint,
+                            ROUTER_HINT.format(endpoint=zenoh_settings.connect[0]))
+                said, last_said = True, now
+            time.sleep(0.2)
+
+
 def write_json(path: Path, data: dict) -> None:
     """Write `data` as JSON atomically (temporary file, then rename)."""
     tmp = path.with_name(path.name + ".tmp")
@@ -392,7 +428,7 @@ def write_json(path: Path, data: dict) -> None:
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(prog="python -m deploy.ros2", description=__doc__,
+    p = OneLineParser(prog="python -m deploy.ros2", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--config", type=Path, required=True, help="robot settings, JSON (deploy/ros2/robot.example.json)")
     p.add_argument("--ros", action="append", default=None, help=f"rmw_zenoh router endpoint (default {ROS_ROUTER})")
@@ -409,7 +445,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--frames", type=int, default=900, help="max frames per trial (30 s at 30 Hz)")
     p.add_argument("--agent", default=None, help='agent settings as JSON, e.g. \'{"variant": "full"}\'')
     p.add_argument("--json", type=Path, default=None, help="write the summary (figures, counts) here")
+    p.add_argument("--wait", type=float, default=60.0, metavar="SECONDS",
+                   help="[s] for the rmw_zenoh router (saying how to start one meanwhile); 0: for ever")
     p.add_argument("--log-level", default="INFO")
+    add_debug_option(p)
     return p.parse_args(argv)
 
 
@@ -424,16 +463,15 @@ def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> 
         link_settings = RobotLinkSettings(robot=args.robot, zenoh=ZenohSettings(
             connect=tuple(args.controller or (CONTROLLER,)), allow_remote=args.allow_remote))
         agent = json.loads(args.agent) if args.agent else None
-    except (ValueError, json.JSONDecodeError) as exc:
-        print(f"ros2 adapter: bad setting: {exc}", file=sys.stderr)
-        return 2
+    except ValueError as exc:  # json.JSONDecodeError is one
+        raise UsageError(f"bad setting: {exc}") from None
     if stop is None:
         stop = threading.Event()
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: stop.set())
     goal = (float(args.goal[0]), float(args.goal[1]))
     with ExitStack() as stack:
-        ros = stack.enter_context(RosGraph(settings, ros_zenoh))
+        ros = stack.enter_context(RosGraph(settings, ros_zenoh, args.wait))
         robot = RosRobot(ros)
         stack.callback(robot.stop)
         log.info("in the ROS graph as %s: %s", ros.node.name, ", ".join(f"{e.kind} {e.topic}" for e in ros.entities.values()))

@@ -28,6 +28,7 @@ import zenoh
 
 from deploy.ros2.adapter import percentiles, write_json
 from deploy.ros2.fake_robot import FakeRos2Robot
+from protocol.cli_errors import OneLineParser, add_debug_option, run_main
 from protocol.host_facts import machine_info
 from protocol.transport import ZenohSettings, free_tcp_endpoint, make_config
 from simhost.cli.profile import cpu_load, process_cpu_s
@@ -84,11 +85,12 @@ def run(seconds: float, load: int, log_dir: Path) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m deploy.ros2.bench", description=__doc__,
+    p = OneLineParser(prog="python -m deploy.ros2.bench", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seconds", type=float, default=20.0)
     p.add_argument("--load", type=int, default=0, help="CPU-burning processes beside the run")
     p.add_argument("--json", type=Path, default=None)
+    add_debug_option(p)
     args = p.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         r = run(args.seconds, args.load, Path(tmp))
@@ -106,4 +108,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(run_main("deploy.ros2.bench", main))

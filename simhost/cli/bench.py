@@ -58,7 +58,7 @@ def _bench_agent_settings(text: str) -> dict:
     owned = sorted(k for k in value if k in RUN_OWNED_SETTINGS)
     if owned:
         raise argparse.ArgumentTypeError(
-            f"--agent: {', '.join(owned)} is set by each run of the benchmark (A1, A2, full, OL); leave it out")
+            f"{', '.join(owned)} is set by each run of the benchmark (A1, A2, full, OL); leave it out")
     return value
 
 

@@ -24,6 +24,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--connect", default=None,
                    help="connect to a controller already running there instead of starting one")
     p.add_argument("--out", type=Path, default=Path("results/kinematic"))
+    p.add_argument("--wait", type=float, default=30.0, metavar="SECONDS",
+                   help="[s] how long to wait for the controller (with --connect: one you started) before giving up")
     p.set_defaults(handler=run)
 
 
@@ -44,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
                  record.outcome, record.frames, record.collisions, record.path_length)
 
     def episode(endpoint: str) -> None:
-        settings = LinkSettings(zenoh=ZenohSettings(connect=(endpoint,)))
+        settings = LinkSettings(zenoh=ZenohSettings(connect=(endpoint,)), wait_controller_s=args.wait)
         with BodyLink(settings) as link:
             link.wait_for_controller()
             run_episode(link, robot, plan, on_trial=show, log=log)

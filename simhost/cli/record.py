@@ -37,6 +37,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--timing", choices=("lockstep", "realtime"), default="lockstep")
     p.add_argument("--robot-id", default="robot0")
     p.add_argument("--connect", default=None, help="record against a controller already running there")
+    p.add_argument("--wait", type=float, default=30.0, metavar="SECONDS",
+                   help="[s] how long to wait for the controller (with --connect: one you started) before giving up")
     p.set_defaults(handler=run)
 
 
@@ -55,7 +57,9 @@ def _plan_and_body(args: argparse.Namespace, stack: ExitStack):
     from simhost.world.scene_ids import load_scene
     from simhost.world.sim_body import SimBody, SimBodySettings
 
-    episode = standard_dataset(args.robot)[args.index]
+    from simhost.cli.run import episode_at
+
+    episode = episode_at(standard_dataset(args.robot), args.index, f"record: --index: the {args.robot} validation set")
     scene = load_scene(episode.scene_id)
     body = stack.enter_context(SimBody(scene, SimBodySettings(robot=args.robot)))
     plan = EpisodePlan.for_robot(episode.episode_id, args.robot, {"variant": args.variant},
@@ -79,7 +83,8 @@ def run(args: argparse.Namespace) -> int:
                                                    log_path=log_path))
         metadata = {"body": args.body, "motor": args.robot, "timing": args.timing, "controller_agent": "{}",
                     "recorder": "python -m simhost record", **facts}
-        link = stack.enter_context(BodyLink(LinkSettings(robot=args.robot_id, zenoh=ZenohSettings(connect=(endpoint,)))))
+        link = stack.enter_context(BodyLink(LinkSettings(robot=args.robot_id, zenoh=ZenohSettings(connect=(endpoint,)),
+                                                            wait_controller_s=args.wait)))
         recorder = attach(stack, link, robot=args.robot_id, scene=scene, record=args.out, metadata=metadata,
                           video_dir=None).recorder  # closed before the link
         link.wait_for_controller()

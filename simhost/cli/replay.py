@@ -29,6 +29,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--agent", default=None,
                    help="the controller's default agent settings as JSON (default: as recorded)")
     p.add_argument("--connect", default=None, help="replay to a controller already running there")
+    p.add_argument("--wait", type=float, default=30.0, metavar="SECONDS",
+                   help="[s] how long to wait for the controller (with --connect: one you started) before giving up")
     p.add_argument("--json", type=Path, default=None)
     p.set_defaults(handler=run)
 
@@ -42,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
             stack.enter_context(controller_process(endpoint, robot=recording.robot, timing="lockstep", agent=agent,
                                                    log_path=args.recording.with_suffix(".replay.log")))
         settings = RobotLinkSettings(robot=recording.robot, zenoh=ZenohSettings(connect=(endpoint,)),
-                                     wait_controller_s=30.0)
+                                     wait_controller_s=args.wait)
         link = stack.enter_context(RobotLink(settings))
         link.wait_for_controller()
         report = replay(recording, link, args.frames, source=str(args.recording))

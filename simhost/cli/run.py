@@ -13,6 +13,8 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from controller.settings import AgentSettings
+from protocol.cli_errors import UsageError
 from protocol.transport import ZenohSettings, free_tcp_endpoint
 from simhost.transport.body_link import BodyLink, LinkSettings
 from simhost.task.datasets import standard_dataset
@@ -24,7 +26,7 @@ from simhost.task.episodes import episode_by_hand, sample_episodes
 from simhost.world.scene_ids import load_scene
 from simhost.world.sim_body import SimBody, SimBodySettings
 from simhost.world.engine import robot_grid
-from simhost.viz.run_options import add_options as add_viz_options, attach as attach_viz, start_live
+from simhost.viz.run_options import add_options as add_viz_options, attach as attach_viz, hold_live, start_live
 
 DEFAULT_EPISODE = {"discrete": 0, "velocity": 0}
 
@@ -35,10 +37,21 @@ def agent_settings_arg(text: str) -> dict:
     try:
         value = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"--agent: not JSON ({exc.msg} at character {exc.pos})") from None
+        raise argparse.ArgumentTypeError(f"not JSON ({exc.msg} at character {exc.pos})") from None
     if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError(f"--agent: expected a JSON object, got {type(value).__name__}")
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {type(value).__name__}")
+    try:  # names and types checked now, not when the controller gets the episode (variant: the run's own)
+        AgentSettings.from_mapping({**value, "variant": value.get("variant", "full")})
+    except (ValueError, TypeError) as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
     return value
+
+
+def episode_at(episodes: list, index: int, what: str):
+    """`episodes[index]`, or a UsageError naming the range (`what` names the option and the set)."""
+    if not 0 <= index < len(episodes):
+        raise UsageError(f"{what} has episodes 0..{len(episodes) - 1}, not {index}")
+    return episodes[index]
 
 
 def _floats(n: int):
@@ -79,6 +92,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--connect", default=None,
                    help="drive a controller already running there (e.g. tcp/127.0.0.1:7447) instead of starting one")
     p.add_argument("--robot-id", default="robot0", help="namespace mbcx/<robot-id>")
+    p.add_argument("--wait", type=float, default=30.0, metavar="SECONDS",
+                   help="[s] how long to wait for the controller (with --connect: one you started) before giving up")
     p.add_argument("--out", type=Path, default=Path("results/run"))
     add_viz_options(p)  # --record, --video, --live, --live-port (simhost/viz/run_options.py)
     p.set_defaults(handler=run)
@@ -95,6 +110,8 @@ def plan_for(episode, robot: str, args: argparse.Namespace) -> EpisodePlan:
 
 def run(args: argparse.Namespace) -> int:
     log = logging.getLogger("simhost.run")
+    if args.hold is not None and not args.live:
+        raise UsageError("run: --hold: only with --live (it keeps the live view serving after the run)")
     if args.scene is not None and args.scene_file is not None:
         raise SystemExit("run: --scene and --scene-file: give one")
     if (args.start is None) != (args.goal is None):
@@ -121,7 +138,8 @@ def run(args: argparse.Namespace) -> int:
             raise SystemExit(f"run: no episode {args.episode!r} in the {args.robot} validation set")
         episode = chosen[0]
     else:
-        episode = episodes[args.index if args.index is not None else DEFAULT_EPISODE[args.robot]]
+        episode = episode_at(episodes, args.index if args.index is not None else DEFAULT_EPISODE[args.robot],
+                             f"run: --index: the {args.robot} validation set")
     scene = scene if spec is not None else load_scene(episode.scene_id)
     plan = plan_for(episode, args.robot, args)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -129,7 +147,6 @@ def run(args: argparse.Namespace) -> int:
     print(f"episode {episode.episode_id} in scene {scene.scene_id}: {args.robot} robot, variant {args.variant},"
           f" geodesic {episode.geodesic_distance:.2f} m; controller on {args.connect or endpoint}")
     started = time.monotonic()
-    bar = tqdm(total=plan.max_trials, unit="trial", desc="trials")
 
     def on_trial(record) -> None:
         bar.update(1)
@@ -143,7 +160,8 @@ def run(args: argparse.Namespace) -> int:
             url = start_live(stack, endpoint=args.connect or endpoint, robot=args.robot_id, port=args.live_port,
                              scene=scene, goal=plan.goal, success_radius=plan.success_radius, out=args.out)
             print(f"live view on {url} (open it in Foxglove or Lichtblick)")
-        settings = LinkSettings(robot=args.robot_id, zenoh=ZenohSettings(connect=(args.connect or endpoint,)))
+        settings = LinkSettings(robot=args.robot_id, zenoh=ZenohSettings(connect=(args.connect or endpoint,)),
+                                wait_controller_s=args.wait)
         with BodyLink(settings) as link, ExitStack() as viz:
             attached = attach_viz(viz, link, robot=args.robot_id, scene=scene, record=args.record,
                                   metadata={"body": "sim", "motor": args.robot, "timing": args.timing,
@@ -152,8 +170,11 @@ def run(args: argparse.Namespace) -> int:
                                   video_dir=args.out / "video" if args.video else None,
                                   robot_height=ROBOT_SHAPES[args.robot].height)
             link.wait_for_controller()
+            bar = tqdm(total=plan.max_trials, unit="trial", desc="trials")  # after the waits, which may fail
             records = run_episode(link, body, plan, on_trial=on_trial, log=log)
-    bar.close()
+            bar.close()
+            if args.live:  # the viewer keeps the scene, the goal and the controller's session
+                hold_live(url, args.hold)
     wall = time.monotonic() - started
     rows = trial_rows(records)
     frames = sum(r["frames"] for r in rows)

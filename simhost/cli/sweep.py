@@ -12,11 +12,15 @@ from simhost.evaluation.bench import session_line, unfinished
 from simhost.evaluation.results_log import ResultsLog, read_lines
 from simhost.evaluation.runner import run_pending
 from simhost.cli.run import agent_settings_arg
-from simhost.evaluation.sweep import (BIASES, GRIDS, SIGMAS, a2_solved_in_bench, default_episode, grid_cells, sweep_jobs,
+from simhost.evaluation.sweep import (BIASES, GRIDS, PUBLISHED_BIAS_SIGMA, SIGMAS, a2_solved_in_bench, default_episode, grid_cells, sweep_jobs,
                                      write_sweep_outputs)
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
 
-QUICK = {"sigmas": (0.0, 0.5), "biases": (-0.3, 0.3), "trials": 2, "frames": 150}
+# --quick: the published grid's shape on four cells, on an episode A2 reaches unperturbed within the
+# frames, so that the figure shows what noise and bias do: rnd_val_05-005 (5.3 m), the episode of
+# docs/results-data/sweep_a2solved (20 trials a cell: A2 succeeds at b = 0 whatever σ up to 1.0, and
+# in 0 of 20 at b = -0.5; the full model in 11 of 20 there).
+QUICK = {"sigmas": (0.0, 1.0), "biases": (-0.5, 0.5), "trials": 2, "frames": 400, "episode": "rnd_val_05-005"}
 
 
 def _floats(text: str) -> tuple[float, ...]:
@@ -48,7 +52,10 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0, help="motor-noise seed of trial 1")
     p.add_argument("--out", type=Path, default=Path("results/sweep"))
     p.add_argument("--quick", action="store_true",
-                   help="σ_ω ∈ {0, 0.5} × b_ω ∈ {−0.3, 0.3}, 2 trials of 150 frames")
+                   help=f"four cells of the published grid: σ ∈ {{0, 1}} at b = 0 and b_ω ∈ {{−0.5, +0.5}} at"
+                        f" σ = {PUBLISHED_BIAS_SIGMA}, {QUICK['trials']} trials of {QUICK['frames']} frames, on"
+                        f" {QUICK['episode']} (5.3 m; A2 reaches it unperturbed); with --grid paper the σ × b product"
+                        " of those values on that grid's episode")
     add_evaluation_options(p)
     p.set_defaults(handler=run)
 
@@ -56,11 +63,13 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from simhost.task.datasets import standard_dataset
 
-    q = QUICK if args.quick else {"sigmas": None, "biases": None, "trials": 20, "frames": 500}
+    q = QUICK if args.quick else {"sigmas": None, "biases": None, "trials": 20, "frames": 500, "episode": None}
     cells = grid_cells(args.grid, args.sigmas or q["sigmas"], args.biases or q["biases"])
     trials, frames = args.trials or q["trials"], args.frames or q["frames"]
     dataset = "velocity_random" if args.grid == "published" else "velocity"
     episodes = standard_dataset(dataset)
+    if args.quick and args.episode is None and args.a2_solved_from is None and args.grid == "published":
+        args.episode = q["episode"]
     if args.episode is not None and args.a2_solved_from is not None:
         raise SystemExit("sweep: give --episode or --a2-solved-from, not both")
     if args.episode is None:

@@ -23,6 +23,7 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+from protocol.cli_errors import UsageError
 from simhost.evaluation.jobs import JobResult
 
 log = logging.getLogger("simhost.evaluation.results_log")
@@ -47,7 +48,7 @@ class ResultsLog:
             previous = json.loads(run_path.read_text())
             if previous != settings:
                 changed = sorted(k for k in set(previous) | set(settings) if previous.get(k) != settings.get(k))
-                raise ValueError(
+                raise UsageError(
                     f"{self.out}: holds results of a run with other settings ({', '.join(changed)} differ);"
                     f" use another --out, or delete the directory to start again")
         else:

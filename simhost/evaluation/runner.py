@@ -65,7 +65,7 @@ def run_pending(jobs: list[EpisodeJob], results: ResultsLog, pool: PoolSettings,
         stats.trial_wall_s += result.wall_s
         elapsed = time.monotonic() - started
         bar.update(1)
-        bar.set_postfix_str(f"{stats.frames / elapsed:.0f} frames/s, {len(stats.failed)} failed")
+        bar.set_postfix_str(f"{result.key} done, {stats.frames / elapsed:.0f} frames/s, {len(stats.failed)} failed")
 
     def on_failed(job: EpisodeJob, attempt: int, reason: str, final: bool) -> None:
         results.fail(job.key, attempt, reason)

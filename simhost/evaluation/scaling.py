@@ -16,6 +16,9 @@ import sys
 import time
 from pathlib import Path
 
+from tqdm import tqdm
+
+from protocol.cli_errors import UsageError
 from protocol.host_facts import machine_info
 from simhost.transport.launch import ROOT
 
@@ -31,14 +34,34 @@ def _lines(out: Path) -> dict[str, list[dict]]:
     return by_key
 
 
-def run_cell(out: Path, transport: str, backend: str, workers: int, subset: tuple[str, ...] = SUBSET) -> dict:
-    """One `simhost bench` run; its session figures."""
+def run_cell(out: Path, transport: str, backend: str, workers: int, subset: tuple[str, ...] = SUBSET,
+             bar: tqdm | None = None, timeout_s: float = 3600.0) -> dict:
+    """One `simhost bench` run; its session figures. `bar` is refreshed while it runs, its postfix
+    the cell and how many trial lines it has written (a cell takes a minute or more)."""
     cmd = [sys.executable, "-m", "simhost", "--log-level", "WARNING", "bench", *subset, "--workers", str(workers),
            "--transport", transport, "--backend", backend, "--out", str(out)]
     started = time.monotonic()
-    done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=3600)
-    if done.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)}: exit {done.returncode}\n{done.stderr[-2000:]}")
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "bench.log", "w+") as log:
+        proc = subprocess.Popen(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, text=True)
+        try:
+            while proc.poll() is None:
+                if time.monotonic() - started > timeout_s:
+                    proc.kill()
+                if bar is not None:
+                    trials = out / "trials.jsonl"
+                    done_lines = trials.read_text().count("\n") if trials.exists() else 0
+                    bar.set_postfix_str(f"{transport}-{backend}-{workers}: {done_lines} trials,"
+                                        f" {time.monotonic() - started:.0f} s")
+                time.sleep(0.5)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        log.seek(0)
+        tail = log.read()[-2000:]
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)}: exit {proc.returncode}\n{tail}")
     (session,) = [json.loads(line) for line in (out / "sessions.jsonl").read_text().splitlines()]
     return {"transport": transport, "backend": backend, "workers": workers, "frames": session["frames"],
             "wall_s": session["wall_s"], "fps": round(session["frames"] / session["wall_s"], 1),
@@ -51,18 +74,21 @@ def run_scaling(out: Path, transports=("inproc", "zenoh"), backends=("local", "r
     """Every cell; `{"machine", "subset", "cells": [...], "identical": bool}`."""
     out.mkdir(parents=True, exist_ok=True)
     cells, reference, identical = [], None, True
-    for transport, backend, n in itertools.product(transports, backends, workers):
+    grid = list(itertools.product(transports, backends, workers))
+    for transport, backend, n in grid:  # before any work
+        if (out / f"{transport}-{backend}-{n}").exists():
+            raise UsageError(f"{out / f'{transport}-{backend}-{n}'}: exists; use an empty --out")
+    bar = tqdm(grid, desc="cells", unit="cell")
+    for transport, backend, n in bar:
         cell_dir = out / f"{transport}-{backend}-{n}"
-        if cell_dir.exists():
-            raise ValueError(f"{cell_dir}: exists; use an empty --out")
-        cell = run_cell(cell_dir, transport, backend, n, subset)
+        cell = run_cell(cell_dir, transport, backend, n, subset, bar=bar)
         lines = _lines(cell_dir)
         reference = reference if reference is not None else lines
         cell["same_lines_as_first"] = lines == reference
         identical &= cell["same_lines_as_first"]
         cells.append(cell)
-        print(f"{transport:>6} {backend:>5} {n} worker(s): {cell['fps']:.0f} frames/s ({cell['frames']} frames,"
-              f" {cell['wall_s']:.1f} s); same lines: {cell['same_lines_as_first']}", flush=True)
+        bar.write(f"{transport:>6} {backend:>5} {n} worker(s): {cell['fps']:.0f} frames/s ({cell['frames']} frames,"
+                  f" {cell['wall_s']:.1f} s); same lines: {cell['same_lines_as_first']}")
     return {"machine": machine_info(), "subset": list(subset), "cells": cells, "identical": identical}
 
 

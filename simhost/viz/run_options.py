@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
+import threading
 import time
 from contextlib import ExitStack
 from dataclasses import dataclass
@@ -40,6 +41,9 @@ def add_options(p: argparse.ArgumentParser, record: bool = True) -> None:
     p.add_argument("--live", action="store_true",
                    help="serve the run to Foxglove / Lichtblick on ws://127.0.0.1:<live-port> (a process beside the run)")
     p.add_argument("--live-port", type=int, default=8765, help="the live view's WebSocket port on 127.0.0.1")
+    p.add_argument("--hold", type=float, default=None, metavar="SECONDS",
+                   help="--live: after the run, keep serving this long (default: until Ctrl-C); watch at the"
+                        " robot's own pace with --timing realtime")
 
 
 @dataclass
@@ -123,6 +127,19 @@ def start_live(stack: ExitStack, *, endpoint: str, robot: str, port: int, scene:
     proc = stack.enter_context(module_process("simhost.viz.live", args, log_path=log_path))
     wait_ready(proc, log_path)
     return f"ws://127.0.0.1:{port}"
+
+
+def hold_live(url: str, hold_s: float | None) -> None:
+    """After the run, keep the live view (and the controller it listens through) up for `hold_s`
+    seconds, or until Ctrl-C when None, so a viewer that joins late still finds the server."""
+    if hold_s is not None and hold_s <= 0:
+        return
+    print(f"the run is over; live view still on {url}: "
+          + (f"closing in {hold_s:g} s" if hold_s is not None else "Ctrl-C to stop"), flush=True)
+    try:
+        time.sleep(hold_s) if hold_s is not None else threading.Event().wait()
+    except KeyboardInterrupt:
+        pass
 
 
 def wait_ready(proc, log_path: Path, timeout_s: float = 20.0) -> None:

@@ -71,4 +71,4 @@ def test_run_an_episode_by_hand_in_a_generated_scene(tmp_path: Path) -> None:
     bad = run("-m", "simhost", "run", "--scene", "gen_rooms_3", "--start", "100,0,0", "--goal", "1,1",
               "--out", str(tmp_path / "bad"), timeout=60)
     assert bad.returncode != 0 and "Traceback" not in bad.stderr
-    assert bad.stderr.strip().splitlines()[-1].startswith("run: start (100.000, 0.000): not free for the discrete robot")
+    assert bad.stderr.strip().splitlines()[-1].startswith("simhost: run: start (100.000, 0.000): not free for the discrete robot")

@@ -109,3 +109,27 @@ def test_broken_body_fails_with_every_fault_named(tmp_path: Path) -> None:
     assert not checks["applied_seq"]["ok"] and "still reports applied_seq -1" in " ".join(checks["applied_seq"]["failures"])
     assert not checks["deadman"]["ok"] and "still changed" in checks["deadman"]["failures"][0]
     assert "DOES NOT CONFORM" in out.stdout
+
+
+def test_a_body_that_ends_inside_the_window_is_judged_on_its_run(tmp_path: Path) -> None:
+    """The project's robot adapter (fake camera) ends after 90 frames (3 s) of a 10 s window: its
+    token goes, and so does its command subscriber; the checker judges the 90 frames ("ended after
+    N frames") instead of failing the body for leaving."""
+    endpoint = new_endpoint()
+    adapter = subprocess.Popen(
+        [sys.executable, "deploy/robot_adapter.py", "--fake-camera", "--connect", endpoint, "--frames", "90",
+         "--log-level", "WARNING"], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=open(tmp_path / "adapter.log", "wb"))
+    try:
+        settings = ConformanceSettings(zenoh=ZenohSettings(listen=(endpoint,)), seconds=10.0, **LENIENT)
+        started = time.monotonic()
+        report = ConformanceChecker(settings).run()
+        took = time.monotonic() - started
+    finally:
+        adapter.wait(timeout=60)
+    text = format_report(report)
+    assert report.ok, text
+    assert report.ended_after is not None and 80 <= report.ended_after <= 90, text
+    assert f"ended after {report.ended_after} frames" in text
+    checks = {c.name: c for c in report.checks}
+    assert checks["liveliness"].figures["subscribes_cmd"] and checks["liveliness"].figures["vanished"] == 1
+    assert took < 10.0  # it stopped when the body ended, not at the end of the window

@@ -56,7 +56,7 @@ def test_bad_agent_json_names_the_option() -> None:
 
     from simhost.cli.bench import _bench_agent_settings, _positive_int
 
-    with pytest.raises(argparse.ArgumentTypeError, match="--agent: not JSON"):
+    with pytest.raises(argparse.ArgumentTypeError, match="not JSON"):
         _bench_agent_settings("{phi_lowpass: 0.95}")
     with pytest.raises(argparse.ArgumentTypeError, match="expected a JSON object"):
         _bench_agent_settings("[1, 2]")

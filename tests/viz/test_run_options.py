@@ -21,7 +21,7 @@ def test_simhost_run_records_films_and_serves(tmp_path: Path) -> None:
     out = tmp_path / "run"
     done = subprocess.run([sys.executable, "-m", "simhost", "run", "--robot", "velocity", "--trials", "2",
                            "--frames", "30", "--record", str(out / "run.mcap"), "--video", "--live",
-                           "--live-port", str(port), "--out", str(out)],
+                           "--live-port", str(port), "--hold", "0", "--out", str(out)],
                           cwd=ROOT, capture_output=True, text=True, timeout=240)
     assert done.returncode == 0, done.stderr[-3000:]
     assert f"live view on ws://127.0.0.1:{port}" in done.stdout
@@ -34,3 +34,39 @@ def test_simhost_run_records_films_and_serves(tmp_path: Path) -> None:
     videos = sorted((out / "video").glob("trial_*.mp4"))
     assert [v.name for v in videos] == ["trial_01.mp4", "trial_02.mp4"]
     assert "video " in done.stdout and "recorded " in done.stdout
+
+
+def test_run_live_keeps_serving_after_the_run_for_hold_seconds(tmp_path: Path) -> None:
+    """`run --live --hold 20`: once the run is over the live view is still up; a client that joins
+    then is served every channel, and the scene and goal (sent again every second)."""
+    import time
+
+    from simhost.viz.ws_client import FoxgloveClient
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "simhost", "run", "--trials", "1", "--frames", "20", "--live",
+                             "--live-port", str(port), "--hold", "20", "--out", str(out)],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        lines = []
+        for line in proc.stdout:  # type: ignore[union-attr]
+            lines.append(line)
+            if "the run is over; live view still on" in line:
+                break
+        assert any("closing in 20 s" in line for line in lines), lines
+        started = time.monotonic()
+        client = FoxgloveClient(f"ws://127.0.0.1:{port}", seconds=10.0).start()
+        time.sleep(4.0)  # the static channels are sent every second
+        client.join()
+        assert time.monotonic() - started < 20, "the client was served while the run held"
+        topics = {c["topic"] for c in client.channels.values()}
+        assert {"/robot0/camera", "/scene", "/robot0/goal"} <= topics, topics
+        assert client.messages.get("/scene"), {t: len(m) for t, m in client.messages.items()}
+        assert proc.wait(timeout=60) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
