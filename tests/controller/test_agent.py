@@ -236,3 +236,24 @@ def test_best_checkpoint_restore(frames):
     assert agent.restore_best_checkpoint() == 1
     assert np.all(agent.mushroom_body.w == 1.0)
     assert agent.memory_checksum() != fresh  # the checkpoint itself is part of the memory
+
+
+@pytest.mark.parametrize("end_side, learned_at_end", [
+    ("steering_error", (0, 1)),  # V3 as the authors' code: wrap(θ* + φ − σ) = −π/2 → right
+    ("goal_side", (0, 0)),  # the bearing alone: θ* = σ, no side
+    ("contralateral", (1, 0)),  # the paper: opposite the collision's (right) side
+])
+def test_v3_an_escape_end_takes_its_side_from_this_frames_steering_error(frames, end_side, learned_at_end):
+    # published velocity rules; the left MBON half depressed everywhere, so φ ≈ π (0.5 − 1) on
+    # every novel view: the steering error at the escape's end is φ alone (goal straight ahead)
+    agent = Agent(AgentSettings(escape_end_side=end_side), motor="velocity")
+    agent.start_episode((100.0, 0.0), 0.2, "velocity")
+    agent.start_trial(1)
+    agent.mushroom_body.w[0, :] = 0.5
+    out = run(agent, frames, 45, {20: RIGHT_HIT})
+    events = [(t, o.learned) for t, o in enumerate(out) if o.learned != (0, 0)]
+    end = next(t for t in range(21, 45) if out[t].mode == "goal")
+    assert events[0] == (20, (0, 1))  # V2: the push's side on entering the escape
+    assert out[end].phi == pytest.approx(PI * (0.5 - out[end].z_right), abs=1e-6) and out[end].phi < -1.0
+    assert out[end].learned == learned_at_end
+    assert events[1:] == ([(end, learned_at_end)] if learned_at_end != (0, 0) else [])

@@ -175,6 +175,10 @@ def test_v2_v3_v6_sides_and_signs():
     assert cx.push_side(0.7, 0.7) is None
     assert cx.goal_side(0.5, 0.0) == LEFT and cx.goal_side(-0.5, 0.0) == RIGHT
     assert cx.goal_side(1.0, 1.0) is None
+    # V3 in the authors' code: the whole steering error, φ included
+    assert cx.steering_side(0.2, 0.0, -0.5) == RIGHT and cx.steering_side(0.2, 0.0, 0.0) == LEFT
+    assert cx.steering_side(-0.2, 0.0, 0.5) == LEFT and cx.steering_side(0.3, 0.5, 0.2) is None
+    assert cx.steering_side(3.0, 0.0, 0.5) == RIGHT  # 3.5 rad wraps to the right
     assert cx.goal_behind_sign(0.0, 0.2) == 1.0 and cx.goal_behind_sign(PI, 0.0) == -1.0
     assert cx.goal_behind_sign(PI / 2, 0.0) == 0.0
 
