@@ -33,7 +33,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--robot", choices=("discrete", "velocity", "both"), default="both")
     p.add_argument("--episodes", type=Path, default=None,
                    help="an episode file (`simhost.task.episodes` format); default: the standard validation sets")
-    p.add_argument("--limit", type=int, default=None, help="the first N episodes per robot")
+    p.add_argument("--limit", type=_positive_int, default=None, help="the first N episodes per robot")
     p.add_argument("--per-scene", type=_positive_int, default=None, metavar="N",
                    help="the first N episodes of every scene (a subset that still covers every scene)")
     p.add_argument("--frames", type=int, default=None, help="max frames per trial (default 500)")

@@ -33,7 +33,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         picked = CASES if args.cases is None else tuple(CASES[int(k)] for k in args.cases.split(","))
         settings = PartitionSettings(frames=args.frames)
-    except (ValueError, IndexError) as exc:
+    except IndexError:
+        raise SystemExit(f"partitions: --cases {args.cases}: expected indices 0..{len(CASES) - 1},"
+                         " comma-separated") from None
+    except ValueError as exc:
         raise SystemExit(f"partitions: --cases/--frames: {exc}") from None
     result = run_partitions(picked, settings, args.out)
     print(format_partitions(result))

@@ -128,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
             else:
                 episodes = sample_episodes(scene, grid, 1, args.seed, args.robot)
         except ValueError as exc:  # EpisodeSamplingError names the rule and how to relax it
-            raise SystemExit(f"run: {exc}") from None
+            raise SystemExit(f"run: {exc}" if spec in str(exc) else f"run: {spec}: {exc}") from None
         args.index = 0
     else:
         episodes = standard_dataset(args.robot)

@@ -9,6 +9,7 @@ import json
 from collections import Counter
 from pathlib import Path
 
+from protocol.cli_errors import UsageError
 from simhost.evaluation.results_log import read_failures, read_paths, read_sessions
 from simhost.evaluation.runner import RunStats
 from simhost.evaluation.summary import bench_summary, csv_table, episode_summaries, learning_trials, load_paper, markdown_tables
@@ -31,7 +32,10 @@ def first_per_scene(episodes: list, n: int) -> list:
 def select_episodes(robot: str, episodes_file: Path | None, limit: int | None, per_scene: int | None = None) -> list:
     robots = ("discrete", "velocity") if robot == "both" else (robot,)
     if episodes_file is not None:
-        every = read_episode_file(episodes_file)  # scene files relative to the dataset
+        try:
+            every = read_episode_file(episodes_file)  # scene files relative to the dataset
+        except ValueError as exc:  # malformed: one line naming the file (a missing one: OSError, named too)
+            raise UsageError(f"--episodes: {exc}") from None
         chosen = [[e for e in every if e.robot == r] for r in robots]
     else:
         from simhost.task.datasets import standard_dataset
