@@ -18,7 +18,8 @@ from pathlib import Path
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
 from simhost.cli.run import agent_settings_arg
 from simhost.evaluation.bench import session_line, unfinished
-from simhost.evaluation.conformance import conformance_jobs, load_reference, markdown, summarise
+from simhost.evaluation.conformance import conformance_jobs, load_reference
+from simhost.evaluation.conformance_runs import ConformanceRuns, ConformanceRunsError, read_runs, tables
 from simhost.evaluation.results_log import ResultsLog, read_lines
 from simhost.evaluation.runner import run_pending
 from simhost.evaluation import velocity_conformance
@@ -44,40 +45,19 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
-def _summary_text(args: argparse.Namespace, lines: list[dict], reference: dict, agent: dict) -> tuple[dict, str]:
-    note = f"{agent.get('profile', 'published')} profile" + (f", {json.dumps(agent)}" if agent else "")
-    if args.robot == "velocity":
-        summary = velocity_conformance.summarise(lines, reference)
-        return summary, velocity_conformance.markdown(summary, note)
-    summary = summarise(lines, reference)
-    return summary, markdown(summary, reference, note)
-
-
-def _reference(args: argparse.Namespace) -> dict:
-    return velocity_conformance.load_reference() if args.robot == "velocity" else load_reference()
-
-
 def _report(args: argparse.Namespace) -> int:
-    lines, agents, robots = [], set(), set()
-    for source in args.sources:
-        run_file = source / "run.json"
-        if not run_file.exists():
-            raise SystemExit(f"conformance: --from {source}: no run.json (not a `conformance --out` directory)")
-        settings = json.loads(run_file.read_text())
-        agents.add(json.dumps(settings.get("agent", {}), sort_keys=True))
-        robots.add(settings.get("robot", "discrete"))
-        lines += read_lines(source / "trials.jsonl")
-    if len(agents) > 1:
-        raise SystemExit(f"conformance: --from: the directories ran other settings ({sorted(agents)})")
-    if len(robots) > 1:
-        raise SystemExit(f"conformance: --from: the directories ran other robots ({sorted(robots)})")
-    args.robot = robots.pop()
-    reference = _reference(args)
-    agent = json.loads(agents.pop())
-    summary, text = _summary_text(args, lines, reference, agent)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "conformance.md").write_text(text)
-    (args.out / "conformance.json").write_text(json.dumps({"agent": agent, **summary}, indent=1) + "\n")
+    try:
+        runs = read_runs(args.sources)
+    except ConformanceRunsError as e:
+        raise SystemExit(f"conformance: --from: {e}") from None
+    return _write(args.out, runs)
+
+
+def _write(out: Path, runs: ConformanceRuns) -> int:
+    summary, text = tables(runs)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "conformance.md").write_text(text)
+    (out / "conformance.json").write_text(json.dumps({"agent": runs.agent, **summary}, indent=1) + "\n")
     print(text)
     return 0
 
@@ -87,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
         args.seeds = [0, 1] if args.robot == "velocity" else [0, 1, 2]
     if args.sources:
         return _report(args)
-    reference = _reference(args)
+    reference = velocity_conformance.load_reference() if args.robot == "velocity" else load_reference()
     if "variant" in args.agent or "seed" in args.agent:
         raise SystemExit("conformance: --agent: variant and seed are set by each run (A2, s<N>); leave them out")
     if args.robot == "velocity":
@@ -103,10 +83,7 @@ def run(args: argparse.Namespace) -> int:
     stats = run_pending(jobs, results, pool_settings(args, args.out), backend=args.backend, address=args.address)
     keys = {j.key for j in jobs}
     lines = [line for line in read_lines(results.trials_path) if line["key"] in keys]
-    summary, text = _summary_text(args, lines, reference, args.agent)
-    (args.out / "conformance.md").write_text(text)
-    (args.out / "conformance.json").write_text(json.dumps({"agent": args.agent, **summary}, indent=1) + "\n")
-    print(text)
+    _write(args.out, ConformanceRuns(args.robot, args.agent, lines, (args.out,)))
     for key, reason in unfinished(args.out, keys, results.finished).items():
         print(f"FAILED {key}: {reason}")
     print(session_line(stats, args.out))

@@ -212,22 +212,17 @@ def sweep_section(sweep: Path, figures: Path, docs: Path, prefix: str = "") -> l
 
 def conformance_section(groups: list[list[Path]]) -> list[str]:
     """The full model against the authors' agents (`simhost conformance`): one table set for each
-    group of result directories (a group: runs of the same settings, e.g. two seed sets)."""
-    from simhost.evaluation.conformance import load_reference, markdown, summarise
+    group of result directories (a group: runs of the same robot and settings, e.g. two seed sets)."""
+    from simhost.evaluation.conformance_runs import read_runs, tables
 
-    reference = load_reference()
     md = ["## The full model against the authors' own agents", "",
-          "`python -m simhost conformance` (docs/model.md §10): trial 1 of the 43 discrete episodes the authors'"
-          " released agents were run on, unmodified, on our robot, and learning on 13 of them; our A2 takes"
-          " their A2's action on every frame of all 43 (`tests/simhost/test_authors_conformance.py`).", ""]
+          "`python -m simhost conformance` (docs/model.md §10): on the discrete robot, trial 1 of the 43 episodes the"
+          " authors' released agents were run on, unmodified, on our robot, and learning on 13 of them; our A2 takes"
+          " their A2's action on every frame of all 43 (`tests/simhost/test_authors_conformance.py`). On the velocity"
+          " robot (`--robot velocity`), their iGibson full model's 5 trials on 30 random-pair episodes, by trial.", ""]
     for dirs in groups:
-        lines, agents = [], set()
-        for d in dirs:
-            agents.add(json.dumps(json.loads((d / "run.json").read_text()).get("agent", {}), sort_keys=True))
-            lines += read_lines(d / "trials.jsonl")
-        agent = json.loads(sorted(agents)[0])
-        note = "published profile" + (f", `{json.dumps(agent)}`" if agent else "")
-        text = markdown(summarise(lines, reference), reference, note).replace("## ", "### ")
+        runs = read_runs(dirs)
+        text = tables(runs)[1].replace("### ", "#### ").replace("## ", "### ")
         md += [text, f"From {', '.join(f'`{d}`' for d in dirs)}.", ""]
     return md
 

@@ -47,11 +47,11 @@ def test_summary_reads_first_and_learnt_and_checks_the_targets():
 
 def test_committed_runs_report_together(tmp_path: Path):
     out = tmp_path / "report"
-    done = subprocess.run([sys.executable, "-m", "simhost", "conformance", "--from", str(DATA / "squared_seeds012"),
-                           str(DATA / "squared_seeds345"), "--out", str(out)], cwd=ROOT, capture_output=True,
+    done = subprocess.run([sys.executable, "-m", "simhost", "conformance", "--from", str(DATA / "mbcx_seeds012"),
+                           str(DATA / "mbcx_seeds345"), "--out", str(out)], cwd=ROOT, capture_output=True,
                           text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
     summary = json.loads((out / "conformance.json").read_text())
     assert summary["seeds"] == [0, 1, 2, 3, 4, 5]
     assert summary["checks"]["collisions ≤ 0.5 × A2's"]
-    assert summary["A2"]["SR"] == json.loads((DATA / "squared_seeds012" / "conformance.json").read_text())["A2"]["SR"]
+    assert summary["A2"]["SR"] == json.loads((DATA / "mbcx_seeds012" / "conformance.json").read_text())["A2"]["SR"]

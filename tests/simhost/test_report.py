@@ -33,7 +33,7 @@ def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
         [sys.executable, "-m", "simhost", "--log-level", "WARNING", "report",
          "--bench", str(data / "bench"), "--bench", str(data / "bench_velocity_random"),
          "--sweep", str(data / "sweep"), "--sweep", str(data / "sweep_a2solved"),
-         "--conformance", str(conformance / "squared_seeds012"), str(conformance / "squared_seeds345"),
+         "--conformance", str(conformance / "mbcx_seeds012"), str(conformance / "mbcx_seeds345"),
          "--conformance", str(conformance / "published_pn_seeds012"), str(conformance / "published_pn_seeds345"),
          "--findings", str(root / "docs" / "findings.md"), "--out", str(out)],
         cwd=root, capture_output=True, text=True, timeout=120)

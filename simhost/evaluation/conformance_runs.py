@@ -1,0 +1,61 @@
+"""`simhost conformance --out` directories read back: their trial lines, robot and settings, and
+their tables beside the authors' figures (the discrete robot's, `conformance`, or the velocity
+robot's by trial, `velocity_conformance`). One reader for `conformance --from` and `report`."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from simhost.evaluation import conformance, velocity_conformance
+from simhost.evaluation.results_log import read_lines
+
+
+class ConformanceRunsError(ValueError):
+    """The directories are not conformance runs, or not runs of one robot and one setting."""
+
+
+@dataclass(frozen=True)
+class ConformanceRuns:
+    """The trial lines of one or more runs of the same robot and agent settings."""
+
+    robot: str  # "discrete" | "velocity"
+    agent: dict  # the run's --agent settings (the profile among them when not the default)
+    lines: list[dict]
+    sources: tuple[Path, ...]
+
+    @property
+    def note(self) -> str:
+        """The settings in words, for a table's title."""
+        profile = self.agent.get("profile", "published")
+        rest = {k: v for k, v in self.agent.items() if k != "profile"}
+        return f"{profile} profile" + (f", `{json.dumps(rest)}`" if rest else "")
+
+
+def read_runs(dirs: list[Path]) -> ConformanceRuns:
+    """The runs in `dirs` together (ConformanceRunsError when they cannot be)."""
+    lines, agents, robots = [], set(), set()
+    for d in dirs:
+        run_file = Path(d) / "run.json"
+        if not run_file.exists():
+            raise ConformanceRunsError(f"{d}: no run.json (not a `conformance --out` directory)")
+        settings = json.loads(run_file.read_text())
+        agents.add(json.dumps(settings.get("agent", {}), sort_keys=True))
+        robots.add(settings.get("robot", "discrete"))
+        lines += read_lines(Path(d) / "trials.jsonl")
+    if len(agents) > 1:
+        raise ConformanceRunsError(f"the directories ran other settings ({sorted(agents)})")
+    if len(robots) > 1:
+        raise ConformanceRunsError(f"the directories ran other robots ({sorted(robots)})")
+    return ConformanceRuns(robots.pop(), json.loads(agents.pop()), lines, tuple(Path(d) for d in dirs))
+
+
+def tables(runs: ConformanceRuns) -> tuple[dict, str]:
+    """(summary, markdown) of the runs against the authors' figures for their robot."""
+    if runs.robot == "velocity":
+        summary = velocity_conformance.summarise(runs.lines, velocity_conformance.load_reference())
+        return summary, velocity_conformance.markdown(summary, runs.note)
+    reference = conformance.load_reference()
+    summary = conformance.summarise(runs.lines, reference)
+    return summary, conformance.markdown(summary, reference, runs.note)
