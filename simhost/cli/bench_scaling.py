@@ -9,7 +9,9 @@ import argparse
 import json
 from pathlib import Path
 
-from simhost.evaluation.scaling import format_scaling, run_scaling
+from simhost.evaluation.scaling import SUBSET, format_scaling, run_scaling
+
+QUICK_SUBSET = ("--limit", "1", "--trials", "1", "--frames", "60")  # one episode per robot, short
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -20,13 +22,16 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--transports", default="inproc,zenoh")
     p.add_argument("--backends", default="local,ray")
     p.add_argument("--json", type=Path, default=None)
+    p.add_argument("--quick", action="store_true",
+                   help=f"a smaller subset per cell (bench {' '.join(QUICK_SUBSET)}) instead of {' '.join(SUBSET)}")
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     try:
         results = run_scaling(args.out, tuple(args.transports.split(",")), tuple(args.backends.split(",")),
-                              tuple(int(n) for n in args.workers.split(",")))
+                              tuple(int(n) for n in args.workers.split(",")),
+                              subset=QUICK_SUBSET if args.quick else SUBSET)
     except ValueError as exc:
         raise SystemExit(f"bench-scaling: {exc}") from None
     print(format_scaling(results))

@@ -37,7 +37,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help='more controller settings for every run, as JSON, e.g. \'{"pn_mapping": "published"}\'')
     p.add_argument("--limit", type=int, default=None, help="the first N episodes only (a quick look)")
     p.add_argument("--frames", type=int, default=500, help="max frames per trial")
-    p.add_argument("--out", type=Path, default=Path("results/conformance"))
+    p.add_argument("--out", type=Path, default=None,
+                   help="default results/conformance (discrete), results/conformance_velocity (velocity): the"
+                        " two defaults never meet in one directory")
     p.add_argument("--from", dest="sources", type=Path, nargs="+", default=None, metavar="DIR",
                    help="run nothing: the tables of the trial lines of these `conformance --out` directories"
                         " together (e.g. two runs with other seeds), written to --out")
@@ -63,6 +65,8 @@ def _write(out: Path, runs: ConformanceRuns) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.out is None:
+        args.out = Path("results/conformance" if args.robot == "discrete" else "results/conformance_velocity")
     if args.seeds is None:
         args.seeds = [0, 1] if args.robot == "velocity" else [0, 1, 2]
     if args.sources:
