@@ -1,9 +1,10 @@
 """`python -m simhost episodes`: episode datasets.
 
 With no `--scenes`: (re)generate the standard validation sets (`simhost.task.datasets`),
-bit-identically. With `--scenes`: a dataset of your own on any scenes (validation ids, designed
-scenes, `gen_<kind>_<seed>`, or scene files: JSON, URDF, OBJ; `simhost.world.scene_ids`), by
-Habitat's rule or the authors' iGibson rule, written to `--out FILE`; run it with
+bit-identically, into `results/episodes/` (compare them with the committed ones), or into the
+package with `--out simhost/data` (what regenerating the committed sets takes). With `--scenes`:
+a dataset of your own on any scenes (validation ids, designed scenes, `gen_<kind>_<seed>`, or
+scene files: JSON, URDF, OBJ; `simhost.world.scene_ids`), by Habitat's rule or the authors' iGibson rule, written to `--out FILE`; run it with
 `simhost bench --episodes FILE`. A scene where no episode can be sampled ends with one line naming
 the rule that failed and the option that relaxes it.
 """
@@ -16,12 +17,16 @@ import logging
 import os
 from pathlib import Path
 
+from tqdm import tqdm
+
 from simhost.task.datasets import DATA_DIR, DATASET_SEED, EPISODES_PER_ROBOT, STANDARD_SETS, dataset_path
 from simhost.task.episodes import (EpisodeSamplingError, RandomPairSettings, SamplerSettings, build_validation_set,
                                    write_dataset)
 from simhost.world.engine import robot_grid
 from simhost.world.scene_ids import is_scene_file, load_scene
 from simhost.world.scenes import validation_scene, validation_scene_seeds
+
+DEFAULT_OUT = Path("results/episodes")  # never the package's own simhost/data without asking
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -36,7 +41,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                                                        " --scenes: 7 a scene)")
     p.add_argument("--seed", type=int, default=DATASET_SEED)
     p.add_argument("--out", type=Path, default=None,
-                   help=f"with --scenes: the dataset file (required); else the directory (default {DATA_DIR})")
+                   help=f"with --scenes: the dataset file (required); else the directory (default {DEFAULT_OUT};"
+                        " the committed sets: simhost/data)")
     habitat = SamplerSettings()
     p.add_argument("--min-geodesic", type=float, default=habitat.min_geodesic, help="[m] habitat rule")
     p.add_argument("--max-geodesic", type=float, default=habitat.max_geodesic, help="[m] habitat rule")
@@ -65,7 +71,7 @@ def _own_dataset(args: argparse.Namespace, log: logging.Logger) -> int:
         raise SystemExit("episodes: --robot: choose discrete or velocity for a dataset of your own")
     out_dir = args.out.resolve().parent
     scenes = []
-    for spec in args.scenes:
+    for spec in tqdm(args.scenes, desc="loading scenes", unit="scene", disable=len(args.scenes) < 2):
         try:
             scene = load_scene(spec, Path.cwd())
         except ValueError as exc:
@@ -75,11 +81,25 @@ def _own_dataset(args: argparse.Namespace, log: logging.Logger) -> int:
         scenes.append(scene)
     n = args.n if args.n is not None else 7 * len(scenes)
     log.info("sampling %d %s-robot episodes over %d scenes (%s rule)", n, args.robot, len(scenes), args.rule)
+    bar = tqdm(total=len(scenes), desc="sampling", unit="scene")  # a mesh's grid takes seconds
+
+    asked = []
+
+    def grid(scene):  # asked for scene k once the episodes of scene k-1 are sampled
+        if asked:
+            bar.update(1)
+        asked.append(scene.scene_id)
+        bar.set_postfix_str(scene.scene_id)
+        return robot_grid(scene, args.robot)
+
     try:
         episodes = build_validation_set(scenes, args.robot, n_total=n, seed=args.seed, settings=_settings(args),
-                                        grid_fn=lambda s: robot_grid(s, args.robot))
+                                        grid_fn=grid)
     except EpisodeSamplingError as exc:
         raise SystemExit(f"episodes: {exc}") from None
+    finally:
+        bar.update(bar.total - bar.n)
+        bar.close()
     args.out.parent.mkdir(parents=True, exist_ok=True)
     write_dataset(args.out, episodes)
     print(f"{args.out}: {len(episodes)} episodes over {len({e.scene_id for e in episodes})} scenes")
@@ -91,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     if args.scenes:
         return _own_dataset(args, log)
     scenes = [validation_scene(scene_id) for scene_id in validation_scene_seeds()]
-    out = args.out if args.out is not None else DATA_DIR
+    out = args.out if args.out is not None else DEFAULT_OUT
     out.mkdir(parents=True, exist_ok=True)
     wanted = [name for name, (robot, _) in STANDARD_SETS.items() if args.robot in ("both", robot)]
     for name in wanted:
