@@ -11,6 +11,7 @@ import json
 from pathlib import Path
 
 from protocol.host_facts import machine_info
+from simhost.cli.renderer_option import add_renderer_option, renderer_from
 from simhost.evaluation.speed import format_speed, run_speed, stats_ms
 from simhost.world.scene_ids import load_scene
 
@@ -25,14 +26,19 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--size", type=int, default=64, help="camera side [px]")
     p.add_argument("--robot", choices=("discrete", "velocity", "both"), default="both")
     p.add_argument("--compare", type=Path, default=None, help="an earlier `bench-speed --json` file to compare with")
+    p.add_argument("--render-frames", type=int, default=100,
+                   help="camera frames per renderer and size in the renderer comparison (on the scene and on a"
+                        " generated mesh of >= 100 000 triangles); 0: skip it")
     p.add_argument("--json", type=Path, default=None)
+    add_renderer_option(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     before = json.loads(args.compare.read_text()) if args.compare else None
     robots = ("discrete", "velocity") if args.robot == "both" else (args.robot,)
-    results = run_speed(load_scene(args.scene), args.frames, args.size, robots, machine=machine_info())
+    results = run_speed(load_scene(args.scene), args.frames, args.size, robots, machine=machine_info(),
+                        renderer=renderer_from(args), render_frames=args.render_frames)
     results["machine"]["load_average_after"] = machine_info()["load_average"]
     print(format_speed(results, before))
     if args.json:

@@ -16,7 +16,12 @@ Per robot, on one scene:
   with the CPU time both took (``*_cpu_s``): frames per CPU-second is frames/s per core. Both
   bodies have a render cache, as an evaluation job's have (`simhost.world.render_cache`; its
   hit rate is reported: the discrete robot revisits poses, the velocity robot does not); the
-  stages above are timed without one (what a frame costs when it is rendered).
+  stages above are timed without one (what a frame costs when it is rendered);
+- ``render``: camera frames by renderer (``tiny``, and ``gl`` where an EGL context can be made)
+  and size (``"64"``, ``"256"``), p50 and p99 [ms], on the scene and (``render_mesh``) on a mesh
+  of ≥ 100 000 triangles generated from it (`simhost.world.scene_mesh`, like a scanned
+  building); ``inproc_fps_by_renderer``: in-process evaluated frames/s per renderer and robot,
+  all measured in this run, one after the other.
 """
 
 from __future__ import annotations
@@ -38,6 +43,8 @@ from simhost.transport.body_link import BodyLink, LinkSettings
 from simhost.transport.launch import controller_process
 from simhost.world.render_cache import RenderCache
 from simhost.world.scene_model import Scene
+from simhost.world.camera import egl_status
+from simhost.world.engine import World, WorldSettings
 from simhost.world.sim_body import SimBody, SimBodySettings
 
 STAGES = ("render", "sense_other", "physics", "codec", "controller_step", "session_other", "loop")
@@ -60,9 +67,13 @@ def demo_command(robot: str, n: int) -> Command:
     return Command(seq=n, mode="velocity", linear=0.4, angular=0.6 * math.sin(n / 15))
 
 
-def measure_body(scene: Scene, robot: str, frames: int, size: int, start) -> dict:
+def _body(robot: str, size: int, renderer: str) -> SimBodySettings:
+    return SimBodySettings(robot=robot, width=size, height=size, world=WorldSettings(renderer=renderer))
+
+
+def measure_body(scene: Scene, robot: str, frames: int, size: int, start, renderer: str = "tiny") -> dict:
     """Render and physics step times, and sense + step frames/s with no controller."""
-    with SimBody(scene, SimBodySettings(robot=robot, width=size, height=size)) as body:
+    with SimBody(scene, _body(robot, size, renderer)) as body:
         body.reset(*start)
         render, step, total = [], [], []
         for n in range(frames):
@@ -106,12 +117,12 @@ class _StageTimes:
     step_us: list[int] = field(default_factory=list)
 
 
-def measure_stages(scene: Scene, robot: str, frames: int, size: int, start, goal) -> dict:
+def measure_stages(scene: Scene, robot: str, frames: int, size: int, start, goal, renderer: str = "tiny") -> dict:
     """Per-stage times of evaluated frames, in process (module doc)."""
     from simhost.transport.inproc import InprocLink
 
     t = _StageTimes()
-    with SimBody(scene, SimBodySettings(robot=robot, width=size, height=size)) as body, InprocLink() as link:
+    with SimBody(scene, _body(robot, size, renderer)) as body, InprocLink() as link:
         body.robot.render = _timed(t.render, body.robot.render)  # instance attributes: this body only
         body.sense = _timed(t.sense, body.sense)
         body.step = _timed(t.physics, body.step)
@@ -150,12 +161,12 @@ def measure_stages(scene: Scene, robot: str, frames: int, size: int, start, goal
             "stages": {name: stats_ms(v.tolist()) for name, v in parts.items()}}
 
 
-def measure_inproc(scene: Scene, robot: str, frames: int, size: int, start, goal) -> dict:
+def measure_inproc(scene: Scene, robot: str, frames: int, size: int, start, goal, renderer: str = "tiny") -> dict:
     """Frames/s and CPU time of one in-process lockstep trial (no timers)."""
     from simhost.transport.inproc import InprocLink
 
     cache = RenderCache()
-    with SimBody(scene, SimBodySettings(robot=robot, width=size, height=size), cache) as body, InprocLink() as link:
+    with SimBody(scene, _body(robot, size, renderer), cache) as body, InprocLink() as link:
         run_episode(link, body, _plan(robot, start, goal, WARMUP_FRAMES, "speed-warmup"))
         cpu0, t0, seen = process_cpu_s(), time.perf_counter(), (cache.hits, cache.misses)
         record = run_episode(link, body, _plan(robot, start, goal, frames, "speed"))[0]
@@ -170,11 +181,11 @@ def _hit_rate(cache: RenderCache, before: tuple[int, int], frames: int) -> float
     return round((cache.hits - before[0]) / (frames + 1), 3)
 
 
-def measure_zenoh(scene: Scene, robot: str, frames: int, size: int, start, goal) -> dict:
+def measure_zenoh(scene: Scene, robot: str, frames: int, size: int, start, goal, renderer: str = "tiny") -> dict:
     """Frames/s and CPU time (body + controller process) of one lockstep trial over Zenoh."""
     endpoint = free_tcp_endpoint()
     cache = RenderCache()
-    with SimBody(scene, SimBodySettings(robot=robot, width=size, height=size), cache) as body, \
+    with SimBody(scene, _body(robot, size, renderer), cache) as body, \
             controller_process(endpoint, extra_args=("--no-telemetry",)) as proc, \
             BodyLink(LinkSettings(zenoh=ZenohSettings(connect=(endpoint,)))) as link:
         link.wait_for_controller()
@@ -189,19 +200,74 @@ def measure_zenoh(scene: Scene, robot: str, frames: int, size: int, start, goal)
             "frame": stats_ms(per_frame), "outcome": record.outcome, "render_cache_hit_rate": _hit_rate(cache, seen, record.frames)}
 
 
+RENDER_SIZES = (64, 256)  # [px] the frame sizes `render` compares: ours and the authors' released code's
+MESH_TRIANGLES = 100_000  # at least this many in the generated mesh
+
+
+def renderers_here() -> tuple[str, ...]:
+    """The renderers this machine can run: tiny always, gl where an EGL context can be made."""
+    return ("tiny", "gl") if egl_status()[0] else ("tiny",)
+
+
+def camera_path(scene: Scene, n: int) -> list[tuple[float, float, float, float]]:
+    """n camera poses (x, y, z, yaw) on a fixed walk round the scene's middle, at both robots'
+    camera heights: the same frames for every renderer."""
+    x0, y0, x1, y1 = scene.bounds
+    cx, cy, rx, ry = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 6, (y1 - y0) / 6
+    return [(cx + rx * math.cos(k / 20), cy + ry * math.sin(k / 20), (1.5, 0.0594)[k % 2], 0.37 * k)
+            for k in range(n)]
+
+
+def measure_render(scene: Scene, frames: int, sizes: tuple[int, ...] = RENDER_SIZES,
+                   renderers: tuple[str, ...] | None = None) -> dict:
+    """{renderer: {str(size): p50/p99/mean ms}} of camera frames along `camera_path`, plus the
+    world's build time and (gl) the triangles drawn."""
+    out: dict = {}
+    for renderer in renderers or renderers_here():
+        t0 = time.perf_counter()
+        with World(scene, WorldSettings(renderer=renderer)) as world:
+            path = camera_path(scene, frames)
+            world.render(*path[0], width=sizes[0], height=sizes[0])  # the GL camera is built at its first frame
+            built = time.perf_counter() - t0
+            row: dict = {"build_s": round(built, 3)}
+            if renderer == "gl":
+                row["triangles"] = world.gl_camera().triangles
+            for size in sizes:
+                samples = []
+                for pose in path:
+                    t = time.perf_counter()
+                    world.render(*pose, width=size, height=size)
+                    samples.append(time.perf_counter() - t)
+                row[str(size)] = stats_ms(samples)
+        out[renderer] = row
+    return out
+
+
+def render_speedups(render: dict) -> dict:
+    """tiny's p50 over gl's, per size (absent without gl)."""
+    if "gl" not in render or "tiny" not in render:
+        return {}
+    return {size: round(render["tiny"][size]["p50_ms"] / render["gl"][size]["p50_ms"], 2)
+            for size in render["gl"] if size.isdigit()}
+
+
 def run_speed(scene: Scene, frames: int = 600, size: int = 64, robots: tuple[str, ...] = ("discrete", "velocity"),
-              machine: dict | None = None) -> dict:
-    """Everything above per robot: `{"machine", "scene", "size", "robots": {robot: {...}}}`."""
+              machine: dict | None = None, renderer: str = "tiny", render_frames: int = 100,
+              mesh_dir: str | None = None) -> dict:
+    """Everything above per robot: `{"machine", "scene", "size", "renderer", "robots": {robot: {...}},
+    "render", "render_mesh", "inproc_fps_by_renderer"}`. `renderer`: the one the per-robot figures
+    use; the render and in-process comparisons run every renderer this machine has."""
     x0, y0, x1, y1 = scene.bounds
     start = ((x0 + x1) / 2, (y0 + y1) / 2, 0.0)
     far_goal = (x1 + 100.0, y1 + 100.0)  # outside the scene: never reached, so every frame is measured
     results: dict = {"machine": machine or {}, "scene": scene.scene_id, "size": size, "frames": frames,
+                     "renderer": renderer, "lp_num_threads": os.environ.get("LP_NUM_THREADS"),
                      "pid": os.getpid(), "robots": {}}
     for robot in robots:
-        body = measure_body(scene, robot, frames, size, start)
-        stages = measure_stages(scene, robot, frames, size, start, far_goal)
-        inproc = measure_inproc(scene, robot, frames, size, start, far_goal)
-        zenoh = measure_zenoh(scene, robot, frames, size, start, far_goal)
+        body = measure_body(scene, robot, frames, size, start, renderer)
+        stages = measure_stages(scene, robot, frames, size, start, far_goal, renderer)
+        inproc = measure_inproc(scene, robot, frames, size, start, far_goal, renderer)
+        zenoh = measure_zenoh(scene, robot, frames, size, start, far_goal, renderer)
         results["robots"][robot] = {
             "body": body, "stages": stages, "inproc": inproc, "lockstep": zenoh,
             "inproc_fps": inproc["fps"], "zenoh_fps": zenoh["fps"],
@@ -209,7 +275,41 @@ def run_speed(scene: Scene, frames: int = 600, size: int = 64, robots: tuple[str
             "inproc_over_zenoh_per_core": (round(inproc["frames_per_cpu_s"] / zenoh["frames_per_cpu_s"], 2)
                                            if inproc["frames_per_cpu_s"] and zenoh["frames_per_cpu_s"] else None),
         }
+    if render_frames > 0:
+        results["inproc_fps_by_renderer"] = {
+            r: {robot: measure_inproc(scene, robot, frames, size, start, far_goal, r)["fps"] for robot in robots}
+            for r in renderers_here()}
+        results["render"] = measure_render(scene, render_frames)
+        results["render_speedup"] = render_speedups(results["render"])
+        results["render_mesh"] = _measure_mesh(scene, render_frames, mesh_dir)
+        if "error" not in results["render_mesh"]:
+            results["render_mesh_speedup"] = render_speedups(results["render_mesh"])
     return results
+
+
+def _measure_mesh(scene: Scene, frames: int, mesh_dir: str | None) -> dict:
+    """`measure_render` on a mesh of ≥ MESH_TRIANGLES triangles made from `scene` (an OBJ with vertex
+    colours), or {"error": why} without trimesh."""
+    import tempfile
+    from pathlib import Path
+
+    from simhost.world.scene_ids import load_scene
+    from simhost.world.scene_mesh import write_scene_mesh
+
+    with tempfile.TemporaryDirectory(prefix="mbcx_mesh_", dir=mesh_dir) as tmp:
+        try:
+            t0 = time.perf_counter()
+            path = write_scene_mesh(scene, Path(tmp) / f"{scene.scene_id}_mesh.obj", MESH_TRIANGLES)
+            made = time.perf_counter() - t0
+        except ValueError as exc:
+            return {"error": str(exc)}
+        t0 = time.perf_counter()
+        mesh_scene = load_scene(str(path))
+        loaded = time.perf_counter() - t0
+        out = measure_render(mesh_scene, frames)
+    out["mesh"] = {"made_from": scene.scene_id, "make_s": round(made, 2), "load_s": round(loaded, 2),
+                   "file_mb": round(path.stat().st_size / 1e6, 1) if path.exists() else None}
+    return out
 
 
 # the figures of an older bench-speed JSON that this one also has, for --compare
@@ -229,7 +329,8 @@ def _get(d: dict, path: tuple[str, ...]):
 def format_speed(results: dict, before: dict | None = None) -> str:
     m = results["machine"]
     lines = [f"machine: {m.get('cpu_model')} ({m.get('cpu_count')} cpus), load {m.get('load_average')}",
-             f"scene {results['scene']}, {results['size']}x{results['size']} RGB, {results['frames']} frames a measurement",
+             f"scene {results['scene']}, {results['size']}x{results['size']} RGB, {results['frames']} frames a measurement,"
+             f" renderer {results.get('renderer', 'tiny')} (LP_NUM_THREADS {results.get('lp_num_threads')})",
              "", "one evaluated frame in process, by stage (p50 / mean ms):",
              f"{'robot':<9} " + " ".join(f"{s:>15}" for s in STAGES) + f" {'frame':>15}"]
     for robot, r in results["robots"].items():
@@ -246,6 +347,28 @@ def format_speed(results: dict, before: dict | None = None) -> str:
                      f" {r['inproc_over_zenoh_per_core'] or 0:>9.2f} {r['inproc']['render_cache_hit_rate'] or 0:>10.0%}")
     lines.append("ratio: in-process / Zenoh frames/s; per core: the same per CPU-second (body and controller"
                  " processes together); target >= 2.5 per core (docs/scaling.md)")
+    for key, what in (("render", f"scene {results['scene']}"), ("render_mesh", "the generated mesh")):
+        table = results.get(key)
+        if not table:
+            continue
+        if "error" in table:
+            lines += ["", f"camera frames on {what}: not measured ({table['error']})"]
+            continue
+        tris = next((row.get("triangles") for row in table.values() if isinstance(row, dict) and "triangles" in row), None)
+        lines += ["", f"camera frames on {what}" + (f" ({tris} triangles)" if tris else "") + ", p50 / p99 ms:"]
+        for renderer, row in table.items():
+            if renderer == "mesh":
+                continue
+            sizes = [k for k in row if k.isdigit()]
+            lines.append(f"{renderer:<5} " + "  ".join(f"{k:>3} px {row[k]['p50_ms']:>7.2f} / {row[k]['p99_ms']:<7.2f}"
+                                                     for k in sizes) + f"  (built in {row['build_s']:.2f} s)")
+        speed = results.get(f"{key}_speedup")
+        if speed:
+            lines.append("tiny / gl: " + ", ".join(f"{k} px {v:.1f}x" for k, v in speed.items()))
+    if results.get("inproc_fps_by_renderer"):
+        lines += ["", "in-process evaluated frames/s by renderer: " + "; ".join(
+            f"{r}: " + ", ".join(f"{robot} {fps:.0f}" for robot, fps in by.items())
+            for r, by in results["inproc_fps_by_renderer"].items())]
     if before is not None:
         bm = before.get("machine", {})
         lines += ["", f"before ({bm.get('load_average')} load) -> now:"]

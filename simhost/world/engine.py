@@ -4,8 +4,9 @@ frames with the deterministic software renderer, casts rays, steps physics.
 Only this module and `robots.py` call pybullet (STYLE.md, dm_control layering). Everything
 else talks to a `World` through named accessors.
 
-Rendering: ER_TINY_RENDERER (CPU, no GPU, deterministic), square 90°×90° field of view by
-default. Textures are drawn by `textures.py`, written as PNG to a per-world directory and
+Rendering: by `WorldSettings.renderer` (`camera.py`): pybullet's ER_TINY_RENDERER (CPU,
+deterministic: "tiny") or the GL camera (moderngl on EGL, `gl_camera.py`: "gl"), the same view
+and projection matrices for both; square 90°×90° field of view by default. Textures are drawn by `textures.py`, written as PNG to a per-world directory and
 mapped by texture coordinates in metres / `Texture.scale`, so a pattern keeps its physical
 size on any surface (a 10 m wall is not one stretched tile). Robot bodies carry no visual
 shape, so a camera placed inside its robot sees the room, not the robot.
@@ -14,6 +15,7 @@ shape, so a camera placed inside its robot sees the room, not the robot.
 from __future__ import annotations
 
 import hashlib
+import logging
 import math
 import shutil
 import tempfile
@@ -23,9 +25,13 @@ import cv2
 import numpy as np
 import pybullet as p
 
+from simhost.world.camera import VisualPart, resolve_renderer
+from simhost.world.mesh_files import MESH_SUFFIXES, MeshData, load_mesh, save_obj
 from simhost.world.render_cache import RenderCache
 from simhost.world.scene_model import Box, Cylinder, OccupancyGrid, Scene, Solid, Texture
 from simhost.world.textures import DEFAULT_SIZE, texture_image
+
+log = logging.getLogger("simhost.world.engine")
 
 _MAX_RAYS = 16383  # results one rayTestBatch call returns at most (16384 rays give 16383 results)
 _EYE_NUDGE = 1.2345e-5  # [m] see World.render
@@ -52,6 +58,7 @@ class WorldSettings:
     specular: float = 0.0  # [-] off: highlights move with the camera and flicker
     cylinder_segments: int = 16  # facets of a cylinder's visual mesh (legs use half)
     texture_dir: str | None = None  # PNG cache directory; None: a temporary one, removed on close
+    renderer: str = "tiny"  # "tiny" | "gl" | "auto" (camera.py); the commands' --renderer picks auto
 
 
 def check_rates(physics_hz: float, control_hz: float) -> int:
@@ -95,6 +102,15 @@ class World:
         self._bodies: dict[str, int] = {}
         self._movable: set[int] = set()
         self._robots: set[int] = set()
+        self.renderer = resolve_renderer(settings.renderer)  # "gl" | "tiny"
+        self._visuals: list[VisualPart] = []  # what the GL camera draws, filled as bodies are built
+        self._gl_camera = None  # built at the first GL frame (camera.py: contexts are per process)
+        self._mesh_data: MeshData | None = None  # the environment mesh as the GL camera draws it
+        if self.renderer == "gl" and scene.mesh_path is not None and scene.mesh_path.lower().endswith(".urdf"):
+            if settings.renderer == "gl":
+                raise ValueError(f"renderer gl: URDF environments are drawn by tiny only ({scene.mesh_path})")
+            log.warning("renderer: %s is a URDF environment; drawn by tiny", scene.mesh_path)
+            self.renderer = "tiny"
         self.client = p.connect(p.DIRECT)
         try:
             self._build()
@@ -167,6 +183,8 @@ class World:
         if sol.movable:
             self._movable.add(body)
         self._bodies[self._unique_name(sol.name or default_name)] = body
+        self._visuals.append(_part(body, (verts, idx, uvs, normals), texture=sol.texture, movable=sol.movable,
+                                   position=sol.center, yaw=yaw))
         return body
 
     def _add_floor(self) -> None:
@@ -181,6 +199,7 @@ class World:
         p.changeVisualShape(body, -1, textureUniqueId=self._texture_id(self.scene.floor_texture), rgbaColor=[1, 1, 1, 1], physicsClientId=c)
         p.changeDynamics(body, -1, lateralFriction=self.settings.floor_friction, physicsClientId=c)
         self._bodies["floor"] = body
+        self._visuals.append(_part(body, (verts, idx, uvs, normals), texture=self.scene.floor_texture))
 
     def _add_ceiling(self) -> None:
         c = self.client
@@ -192,21 +211,30 @@ class World:
         body = p.createMultiBody(0, -1, vis, [0, 0, 0], physicsClientId=c)  # visual only: no collisions, no rays
         p.changeVisualShape(body, -1, textureUniqueId=self._texture_id(tex), rgbaColor=[1, 1, 1, 1], physicsClientId=c)
         self._bodies["ceiling"] = body
+        self._visuals.append(_part(body, (verts, idx, uvs, normals), texture=tex))
 
     def _add_mesh(self, mesh_path: str) -> None:
-        """A whole environment as one fixed body: URDF, or OBJ (concave triangle mesh)."""
+        """A whole environment as one fixed body: URDF, or a triangle mesh (OBJ as pybullet reads it;
+        PLY, GLB, glTF through `mesh_files`, written as an OBJ for pybullet), collided with as a
+        concave triangle mesh: the collision is the mesh the camera draws."""
         c = self.client
         path = Path(mesh_path)
         if not path.exists():
             raise ValueError(f"scene.mesh_path: file not found: {mesh_path}")
-        if path.suffix.lower() == ".urdf":
+        suffix = path.suffix.lower()
+        if suffix == ".urdf":
             body = p.loadURDF(str(path), useFixedBase=True, physicsClientId=c)
-        elif path.suffix.lower() == ".obj":
-            col = p.createCollisionShape(p.GEOM_MESH, fileName=str(path), flags=p.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=c)
-            vis = p.createVisualShape(p.GEOM_MESH, fileName=str(path), physicsClientId=c)
+        elif suffix in MESH_SUFFIXES:
+            obj = path
+            if suffix != ".obj":
+                self._mesh_data = load_mesh(path)
+                obj = self._tex_dir / f"mesh_{hashlib.sha1(str(path.resolve()).encode()).hexdigest()[:12]}.obj"
+                save_obj(self._mesh_data, obj)
+            col = p.createCollisionShape(p.GEOM_MESH, fileName=str(obj), flags=p.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_MESH, fileName=str(obj), physicsClientId=c)
             body = p.createMultiBody(0, col, vis, [0, 0, 0], physicsClientId=c)
         else:
-            raise ValueError(f"scene.mesh_path: expected a .urdf or .obj file, got {mesh_path}")
+            raise ValueError(f"scene.mesh_path: expected a .urdf or a mesh file ({', '.join(MESH_SUFFIXES)}), got {mesh_path}")
         if body < 0:
             raise ValueError(f"scene.mesh_path: pybullet could not load {mesh_path}")
         self._bodies["mesh"] = body
@@ -269,8 +297,10 @@ class World:
             cache.put(key, image)
         return image
 
-    def _render(self, x: float, y: float, z: float, yaw: float, fov_deg: float, width: int, height: int,
-                pitch: float) -> np.ndarray:
+    def _camera_matrices(self, x: float, y: float, z: float, yaw: float, fov_deg: float, width: int, height: int,
+                         pitch: float) -> tuple[list[float], list[float]]:
+        """pybullet's view and projection matrices (column-major, OpenGL's conventions) of a
+        camera: the one definition of the camera for both renderers."""
         cp, sp = math.cos(pitch), math.sin(pitch)
         # The tiny renderer drops triangles with a vertex exactly in the eye's plane (w = 0),
         # which happens at round coordinates (robot on a floor-tile edge): move the eye a
@@ -284,6 +314,13 @@ class World:
         if proj is None:
             proj = p.computeProjectionMatrixFOV(fov_deg, width / height, self.settings.near, self.settings.far, physicsClientId=self.client)
             self._view_proj_cache[key] = proj
+        return view, proj
+
+    def _render(self, x: float, y: float, z: float, yaw: float, fov_deg: float, width: int, height: int,
+                pitch: float) -> np.ndarray:
+        view, proj = self._camera_matrices(x, y, z, yaw, fov_deg, width, height, pitch)
+        if self.renderer == "gl":
+            return self.gl_camera().render(view, proj, width, height)
         s = self.settings
         _, _, rgba, _, _ = p.getCameraImage(
             width, height, view, proj, renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK,
@@ -291,6 +328,50 @@ class World:
             lightDiffuseCoeff=s.diffuse, lightSpecularCoeff=s.specular, physicsClientId=self.client,
         )
         return np.ascontiguousarray(np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3])
+
+    def segmentation(self, x: float, y: float, z: float, yaw: float, fov_deg: float = 90.0,
+                     width: int = 64, height: int = 64, pitch: float = 0.0,
+                     renderer: str | None = None) -> np.ndarray:
+        """(height, width) int: the body id seen in each pixel of the camera `render` would use,
+        −1 where no body is; drawn by `renderer` ("gl" | "tiny", default this world's). For
+        checking that both renderers see the same surfaces in the same pixels."""
+        view, proj = self._camera_matrices(x, y, z, yaw, fov_deg, width, height, pitch)
+        if (renderer or self.renderer) == "gl":
+            return self.gl_camera().segmentation(view, proj, width, height)
+        s = self.settings
+        _, _, _, _, seg = p.getCameraImage(
+            width, height, view, proj, renderer=p.ER_TINY_RENDERER, shadow=0,
+            lightDirection=list(s.light_direction), physicsClientId=self.client,
+        )
+        seg = np.asarray(seg, dtype=np.int64).reshape(height, width)
+        return np.where(seg >= 0, seg & ((1 << 24) - 1), -1)  # the body id (the link is in bits 24+)
+
+    def gl_camera(self):
+        """This world's GL camera (`gl_camera.GLCamera`), built at its first use in this process."""
+        if self._gl_camera is None:
+            from simhost.world.gl_camera import GLCamera, Lighting
+
+            s = self.settings
+            parts = list(self._visuals)
+            mesh = self._environment_part()
+            if mesh is not None:
+                parts.append(mesh)
+            self._gl_camera = GLCamera(parts, Lighting(s.light_direction, s.ambient, s.diffuse), s.texture_px,
+                                       self._poses)
+        return self._gl_camera
+
+    def _environment_part(self) -> VisualPart | None:
+        """The environment mesh as the GL camera draws it (read with trimesh, even an OBJ)."""
+        if self.scene.mesh_path is None or "mesh" not in self._bodies:
+            return None
+        if self._mesh_data is None:
+            self._mesh_data = load_mesh(self.scene.mesh_path)
+        m = self._mesh_data
+        return VisualPart(body=self._bodies["mesh"], vertices=m.vertices, indices=m.faces, normals=m.normals,
+                          uvs=m.uvs, image=m.image, colors=m.colors)
+
+    def _poses(self, bodies) -> list:
+        return [p.getBasePositionAndOrientation(b, physicsClientId=self.client) for b in bodies]
 
     # ------------------------------------------------------------------ rays
 
@@ -382,6 +463,9 @@ class World:
 
     def close(self) -> None:
         """Disconnect pybullet and remove the temporary texture directory. Idempotent."""
+        if getattr(self, "_gl_camera", None) is not None:
+            self._gl_camera.release()
+            self._gl_camera = None
         if getattr(self, "client", None) is not None and p.isConnected(physicsClientId=self.client):
             p.disconnect(physicsClientId=self.client)
         self.client = None  # type: ignore[assignment]
@@ -402,6 +486,15 @@ class World:
 
 
 # ---------------------------------------------------------------------- meshes with UVs in metres
+
+
+def _part(body: int, mesh: "Mesh", texture: Texture, movable: bool = False,
+          position: tuple[float, float, float] = (0.0, 0.0, 0.0), yaw: float = 0.0) -> VisualPart:
+    """The GL camera's copy of a visual shape given to pybullet."""
+    verts, idx, uvs, normals = mesh
+    return VisualPart(body=body, vertices=np.asarray(verts, dtype=np.float64), indices=np.asarray(idx).reshape(-1, 3),
+                      normals=np.asarray(normals, dtype=np.float64), uvs=np.asarray(uvs, dtype=np.float64),
+                      texture=texture, movable=movable, position=tuple(position), yaw=yaw)
 
 
 Mesh = tuple[list[list[float]], list[int], list[list[float]], list[list[float]]]

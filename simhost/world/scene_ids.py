@@ -9,7 +9,8 @@ scene_id                 the scene
                          ``open`` | ``mixed``, seed a whole number ≥ 0 (e.g. ``gen_rooms_7``)
 ``<path>.json``          a scene file (`scenes.scene_from_json`; its own `mesh_path` may point at
                          a URDF or OBJ)
-``<path>.urdf|.obj``     a whole environment as one mesh; its floor extent is the mesh's
+``<path>.urdf|.obj``…    a whole environment as one mesh (also .ply, .glb, .gltf with the
+                         `mesh` extra, `mesh_files.py`); its floor extent is the mesh's
                          bounding box (`engine.mesh_bounds`), its occupancy is ray cast
 =======================  ===================================================================
 
@@ -26,7 +27,7 @@ from simhost.world.scene_model import Scene, Texture
 from simhost.world.scenes import designed_scene, generate_scene, scene_from_json, validation_scene, \
     validation_scene_seeds
 
-SCENE_FILE_SUFFIXES = (".json", ".urdf", ".obj")
+SCENE_FILE_SUFFIXES = (".json", ".urdf", ".obj", ".ply", ".glb", ".gltf")  # meshes: mesh_files.py
 GENERATED_KINDS = ("rooms", "corridor", "open", "mixed")
 _GENERATED = re.compile(r"^gen_(rooms|corridor|open|mixed)_(\d+)$")
 _DESIGNED = ("empty_room", "one_wall", "obstacle_between")
