@@ -172,9 +172,12 @@ def test_agent_through_the_env_is_identical_to_simhost_run(case: str, tmp_path) 
 def test_the_example_in_docs_gym_md_runs(capsys) -> None:
     text = (Path(__file__).resolve().parents[2] / "docs" / "gym.md").read_text()
     code = text.split("```python\n", 1)[1].split("```", 1)[0]
-    assert len([line for line in code.splitlines() if line.strip()]) <= 15
+    assert len([line for line in code.splitlines() if line.strip()]) <= 16
     namespace: dict = {}
-    exec(compile(code.replace("max_frames=300", "max_frames=40"), "docs/gym.md", "exec"), namespace)
+    exec(compile(code, "docs/gym.md", "exec"), namespace)  # as written: 300 frames, a few seconds
     namespace["env"].close()
     out = capsys.readouterr().out
-    assert "random (" in out and "MB-CX (" in out
+    random_line = next(line for line in out.splitlines() if line.startswith("random ("))
+    model_line = next(line for line in out.splitlines() if line.startswith("MB-CX ("))
+    assert "'success'" not in random_line and "'success'" in model_line, out  # what the page says it shows
+    assert random_line in text and model_line in text, "the page shows the output the example prints"
