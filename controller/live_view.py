@@ -1,7 +1,8 @@
 """`python -m controller --live`: the live view (a Foxglove WebSocket server on 127.0.0.1) as a
-child process beside the controller, started as its own command (`python -m simhost.viz.live`),
-never a fork and never an import: the controller needs nothing of Foxglove, and a robot without
-the viz extra runs exactly as before. The child joins the controller's Zenoh endpoint as a client
+child process beside the controller, started as its own command (`python -m liveview`), never
+a fork and never an import: the controller needs nothing of Foxglove, a robot without the viz
+extra runs exactly as before, and the child runs nothing of the simulator host (`liveview` reads
+only `protocol` and the Foxglove SDK; tests/test_import_boundaries.py checks the command). The child joins the controller's Zenoh endpoint as a client
 on loopback and hears frames, commands and telemetry through it.
 """
 
@@ -15,8 +16,8 @@ from typing import Iterator
 
 from protocol.transport import check_endpoint
 
-LIVE_MODULE = "simhost.viz.live"
-MISSING = ("--live needs the viz extra (the Foxglove SDK and simhost.viz): install it with "
+LIVE_MODULE = "liveview"
+MISSING = ("--live needs the viz extra (the Foxglove SDK and the liveview package): install it with "
            "pip install -e '.[viz]' (or pip install 'mbcx[viz]')")
 
 

@@ -41,7 +41,7 @@ def modules_importing(package: str, name: str) -> set[str]:
 def test_controller_needs_nothing_of_the_simulator() -> None:
     roots = imported_roots("controller")
     assert not roots & {"pybullet", "matplotlib", "simhost", "tqdm", "skfmm"}, roots & {"pybullet", "matplotlib", "simhost"}
-    assert not roots & {"foxglove", "mcap", "websockets"}, "the live view is a separate command (simhost.viz.live)"
+    assert not roots & {"foxglove", "mcap", "websockets"}, "the live view is a separate command (python -m liveview)"
     assert "ray" not in roots, "the cluster backend is the simulator host's (simhost.evaluation.ray_backend)"
     assert "protocol" in roots
 
@@ -106,10 +106,23 @@ def test_model_code_needs_no_transport() -> None:
     assert not set(out.stdout.split()) & {"pybullet", "matplotlib", "simhost", "zenoh", "psutil"}
 
 
-def test_live_view_runs_without_the_physics_engine() -> None:
-    """`python -m controller --live` starts `simhost.viz.live`: it must not need pybullet or matplotlib."""
-    out = subprocess.run([sys.executable, "-c", "import sys, simhost.viz.live, simhost.viz.channels;"
-                          "print(' '.join(m.split('.')[0] for m in sys.modules))"],
-                         cwd=ROOT, capture_output=True, text=True, check=True, timeout=60)
+def test_the_processes_the_controller_starts_run_nothing_of_the_simulator() -> None:
+    """The controller starts one child, the live view (`--live`): the command it builds runs a
+    module that loads neither simhost nor the physics engine (the README's promise: a robot runs
+    the controller and nothing else of ours but `protocol` and that view). Which controller modules
+    start processes is read from their source, so a new one is covered or fails here."""
+    starting = {m for m in modules_importing("controller", "subprocess")}
+    assert starting == {"controller.live_view"}, starting
+    from controller.live_view import live_view_command
+
+    command = live_view_command("tcp/127.0.0.1:7447", "robot0", 8765)
+    module = command[command.index("-m") + 1]
+    code = (f"import sys, runpy, importlib; importlib.import_module({module!r}); "
+            f"spec = importlib.util.find_spec({module!r} + '.__main__'); spec and importlib.import_module(spec.name);"
+            " import liveview.server, liveview.channels, liveview.stream, liveview.markers;"
+            " print(' '.join(sorted({m.split('.')[0] for m in sys.modules})))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True,
+                         timeout=60)
     roots = set(out.stdout.split())
-    assert "foxglove" in roots and not roots & {"pybullet", "matplotlib", "controller", "skfmm"}
+    assert "foxglove" in roots and "protocol" in roots
+    assert not roots & {"simhost", "pybullet", "matplotlib", "controller", "skfmm", "tqdm"}, roots

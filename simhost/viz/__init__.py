@@ -1,5 +1,6 @@
-"""Seeing a run: Foxglove channels for recordings and the live view, and video per trial.
+"""Seeing a run in the simulator host: recordings with the Foxglove channels (`liveview.channels`),
+the live view started beside a run (`python -m liveview`), video per trial.
 
-Optional front ends (extra `[viz]`, `foxglove-sdk`); the core never imports them, and the
-controller never imports anything here (it starts the live view as its own command).
+Optional front ends (extra `[viz]`, `foxglove-sdk`); the core never imports them. The controller
+never imports anything here; its `--live` starts `liveview`, which is not the simulator host's.
 """

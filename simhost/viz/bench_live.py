@@ -4,7 +4,7 @@
 
 Each measurement is one trial of `--frames` lockstep frames (an unreachable goal, so every frame
 is measured) between the pybullet body and the controller process; "live" adds the live view
-process (`python -m simhost.viz.live`, a Zenoh client of the controller) and a viewer subscribed
+process (`python -m liveview`, a Zenoh client of the controller) and a viewer subscribed
 to all its channels (`python -m simhost.viz.ws_client`, its own process, as Foxglove would be).
 The two conditions alternate (off, on, off, on, ...) so that the machine's load falls on both.
 Prints the median frames/s of each, the slowdown, the per-frame p50 / p99, what the viewer
@@ -57,7 +57,7 @@ def measure(scene, robot: str, frames: int, live: bool, logs: Path) -> dict:
         if live:
             port = _free_port()
             log_path = logs / "live.log"
-            proc = stack.enter_context(module_process("simhost.viz.live", ["--connect", endpoint, "--port", str(port)],
+            proc = stack.enter_context(module_process("liveview", ["--connect", endpoint, "--port", str(port)],
                                                       log_path=log_path))
             wait_ready(proc, log_path)
             viewer = subprocess.Popen([sys.executable, "-m", "simhost.viz.ws_client", f"ws://127.0.0.1:{port}",
@@ -92,7 +92,7 @@ def _children() -> dict:
     out = {"body (this process)": me}
     for child in me.children():
         cmd = " ".join(child.cmdline())
-        name = next((n for n in ("simhost.viz.live", "simhost.viz.ws_client", "controller") if n in cmd), cmd[:40])
+        name = next((n for n in ("liveview", "simhost.viz.ws_client", "controller") if n in cmd), cmd[:40])
         out[name] = child
     return out
 

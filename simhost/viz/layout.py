@@ -16,7 +16,7 @@ from pathlib import Path
 
 from foxglove import layouts as L
 
-from simhost.viz.channels import BASE_LINK
+from liveview.channels import BASE_LINK
 
 DEFAULT_OUT = Path("docs/foxglove/layout.json")
 

@@ -14,7 +14,7 @@ import json
 from typing import Any
 
 from protocol.recording import ChannelSpec, McapRecorder
-from simhost.viz.channels import topics
+from liveview.channels import topics
 
 
 def channel_specs(robot: str) -> dict[str, ChannelSpec]:

@@ -23,7 +23,7 @@ from pathlib import Path
 from simhost.world.scene_model import Scene
 from simhost.world.scenes import save_scene_json
 
-READY = "live view: subscribed"  # what `simhost.viz.live` prints once its subscribers are declared
+READY = "live view: subscribed"  # what `liveview` prints once its subscribers are declared
 VIZ_EXTRA = "the Foxglove SDK is not installed: install the viz extra (pip install -e '.[viz]')"
 
 
@@ -71,13 +71,13 @@ def attach(stack: ExitStack, link, *, robot: str, scene: Scene, record: Path | N
     attached = Attached()
     if record is None and video_dir is None:
         return attached
-    from simhost.viz.stream import RunStream, TapWorker
+    from liveview.stream import RunStream, TapWorker
 
     views = []
     if record is not None:
         require_foxglove("--record")
         from protocol.recording import McapRecorder
-        from simhost.viz.channels import FoxgloveView
+        from liveview.channels import FoxgloveView
         from simhost.viz.recording import McapSink, channel_specs
 
         recorder = stack.enter_context(McapRecorder(record, robot, metadata, extra_channels=channel_specs(robot)))
@@ -112,7 +112,7 @@ def _undeclare(subscriber) -> None:
 
 def start_live(stack: ExitStack, *, endpoint: str, robot: str, port: int, scene: Scene | None,
                goal: tuple[float, float] | None, success_radius: float, out: Path) -> str:
-    """Start `python -m simhost.viz.live` beside the run (stopped when `stack` closes); returns its URL."""
+    """Start `python -m liveview` beside the run (stopped when `stack` closes); returns its URL."""
     require_foxglove("--live")
     from simhost.transport.launch import module_process
 
@@ -124,7 +124,7 @@ def start_live(stack: ExitStack, *, endpoint: str, robot: str, port: int, scene:
     if goal is not None:
         args += [f"--goal={goal[0]},{goal[1]}"]
     log_path = out / "live.log"
-    proc = stack.enter_context(module_process("simhost.viz.live", args, log_path=log_path))
+    proc = stack.enter_context(module_process("liveview", args, log_path=log_path))
     wait_ready(proc, log_path)
     return f"ws://127.0.0.1:{port}"
 

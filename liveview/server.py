@@ -1,8 +1,8 @@
 """The live view: a Foxglove WebSocket server on 127.0.0.1 serving a running robot's channels
-(`viz/channels.py`), fed over Zenoh on loopback. Its own process, so that neither the controller
+(`liveview/channels.py`), fed over Zenoh on loopback. Its own process, so that neither the controller
 (which never imports Foxglove) nor the simulator's loop does the work:
 
-    python -m simhost.viz.live --connect tcp/127.0.0.1:7447 [--port 8765] [--scene-file scene.json --goal 3,1]
+    python -m liveview --connect tcp/127.0.0.1:7447 [--port 8765] [--scene-file scene.json --goal 3,1]
 
 It joins as a Zenoh *client* of the controller's endpoint: a peer connected there would hear only
 the controller, since peers do not forward each other's messages, while a peer routes for its
@@ -32,8 +32,8 @@ import foxglove.channels
 
 from protocol.keys import Keys
 from protocol.transport import ZenohSettings, open_session
-from simhost.viz.channels import FoxgloveView, topics
-from simhost.viz.stream import RunStream
+from liveview.channels import FoxgloveView, topics
+from liveview.stream import RunStream
 
 HOST = "127.0.0.1"  # the only address the server binds
 DEFAULT_PORT = 8765
@@ -92,7 +92,7 @@ def serve(args: argparse.Namespace, stop: threading.Event, log: logging.Logger) 
     """Run until `stop`; returns counts (fed, dropped by the queue, malformed)."""
     scene = None
     if args.scene_file is not None:
-        from simhost.world.scenes import scene_from_json
+        from simhost.world.scenes import scene_from_json  # only `simhost run --live` gives a scene
 
         scene = scene_from_json(args.scene_file)
     keys = Keys(args.robot)
@@ -157,7 +157,7 @@ def stop_when_orphaned(stop: threading.Event, log: logging.Logger, every_s: floa
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m simhost.viz.live", description=__doc__,
+    p = argparse.ArgumentParser(prog="python -m liveview", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--connect", required=True, help="the controller's Zenoh endpoint on loopback, e.g. tcp/127.0.0.1:7447")
     p.add_argument("--robot", default="robot0", help="robot id (keys mbcx/<robot>/...)")
@@ -178,8 +178,8 @@ def main(argv: list[str] | None = None) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    stop_when_orphaned(stop, logging.getLogger("simhost.viz.live"))
-    serve(args, stop, logging.getLogger("simhost.viz.live"))
+    stop_when_orphaned(stop, logging.getLogger("liveview"))
+    serve(args, stop, logging.getLogger("liveview"))
     return 0
 
 

@@ -115,7 +115,7 @@ class TapWorker:
 
     def __init__(self, stream: RunStream, log: logging.Logger | None = None) -> None:
         self.stream = stream
-        self.log = log or logging.getLogger("simhost.viz")
+        self.log = log or logging.getLogger("liveview")
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._offset_ns = time.time_ns() - time.perf_counter_ns()
         self._thread = threading.Thread(target=self._drain, name="viz-worker", daemon=True)

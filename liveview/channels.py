@@ -18,7 +18,7 @@ which the body published the frame (recording) or the live view received it; the
 from __future__ import annotations
 
 import math
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from foxglove.messages import (
     FrameTransform,
@@ -33,7 +33,7 @@ from foxglove.messages import (
 )
 
 from protocol.messages import CHANNELS, Command, Consolidation, EpisodeStart, Frame, Telemetry, TrialEnd
-from simhost.viz.scene_markers import (
+from liveview.markers import (
     WORLD,
     collisions_entity,
     goal_entity,
@@ -42,7 +42,9 @@ from simhost.viz.scene_markers import (
     timestamp,
     yaw_quaternion,
 )
-from simhost.world.scene_model import Scene
+
+if TYPE_CHECKING:
+    from simhost.world.scene_model import Scene
 
 BASE_LINK = "base_link"
 CAMERA = "camera"
@@ -88,7 +90,7 @@ def topics(robot: str) -> dict[str, type | dict[str, Any]]:
 
 
 class ChannelSink(Protocol):
-    """Where the messages go: an MCAP file (`viz/recording.py`) or a WebSocket server (`viz/live.py`)."""
+    """Where the messages go: an MCAP file (`simhost/viz/recording.py`) or a WebSocket server (`liveview/server.py`)."""
 
     def log(self, topic: str, message: Any, ns: int) -> None: ...
 
