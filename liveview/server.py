@@ -30,6 +30,7 @@ from typing import Any
 import foxglove
 import foxglove.channels
 
+from protocol.cli_errors import OneLineParser, add_debug_option, run_main
 from protocol.keys import Keys
 from protocol.transport import ZenohSettings, open_session
 from liveview.channels import FoxgloveView, topics
@@ -157,7 +158,7 @@ def stop_when_orphaned(stop: threading.Event, log: logging.Logger, every_s: floa
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m liveview", description=__doc__,
+    p = OneLineParser(prog="python -m liveview", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--connect", required=True, help="the controller's Zenoh endpoint on loopback, e.g. tcp/127.0.0.1:7447")
     p.add_argument("--robot", default="robot0", help="robot id (keys mbcx/<robot>/...)")
@@ -166,6 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--goal", type=parse_goal, default=None, help="x,y [m] of the goal, to draw")
     p.add_argument("--success-radius", type=float, default=0.2, help="[m] drawn around the goal")
     p.add_argument("--log-level", default="INFO")
+    add_debug_option(p)
     args = p.parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr,
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")
@@ -184,4 +186,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("liveview", main))

@@ -187,8 +187,12 @@ def stop(proc: subprocess.Popen) -> None:
             proc.wait()
 
 
+RAN: list[str] = []  # the lines run so far in this session, for the clean-clone check
+
+
 @pytest.mark.parametrize("line", readme_commands())
 def test_a_readme_command_does_what_it_says(line: str, clone: Path) -> None:
+    RAN.append(line)
     args, rule, values = prepare(line, clone)
     env = {**os.environ, "PYTHONPATH": str(clone), "MPLBACKEND": "Agg"}
     peer = None
@@ -227,6 +231,7 @@ def test_a_readme_command_does_what_it_says(line: str, clone: Path) -> None:
 def test_the_clean_clone_stays_clean(clone: Path) -> None:
     """After every README command has run with its defaults: no tracked file changed, no untracked
     file outside the ignored `results/`. Runs after the commands (it is defined after them)."""
+    assert RAN == readme_commands(), "run the whole module (pytest -m newcomer): the check needs every command run"
     status = subprocess.run(["git", "status", "--porcelain"], cwd=clone, capture_output=True, text=True,
                             check=True).stdout
     assert status == "", f"the commands wrote into the project:\n{status}"

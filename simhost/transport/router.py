@@ -31,6 +31,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
+from protocol.cli_errors import OneLineParser, add_debug_option, run_main
 from protocol.transport import ZenohSettings, check_endpoint, open_session
 from simhost.transport.launch import module_process
 
@@ -128,10 +129,11 @@ def run_router(listen: str, config_dir: Path, stop: threading.Event, log: loggin
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m simhost.transport.router", description=__doc__,
+    p = OneLineParser(prog="python -m simhost.transport.router", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--listen", required=True, help="loopback endpoint, e.g. tcp/127.0.0.1:7447")
     p.add_argument("--config-dir", type=Path, default=None, help="where its config file goes (default: a temp dir)")
+    add_debug_option(p)
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, stream=sys.stderr, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     try:
@@ -148,4 +150,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("router", main))
