@@ -104,11 +104,10 @@ def test_the_velocity_full_model_learns_as_the_authors_on_a_subset(tmp_path: Pat
 
 def test_committed_run_reports_from_its_directory(tmp_path: Path):
     source = COMMITTED / "published_seeds01"
-    if not source.exists():
-        pytest.skip("no committed velocity conformance run")
     done = subprocess.run([sys.executable, "-m", "simhost", "conformance", "--from", str(source),
                            "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     summary = json.loads((tmp_path / "conformance.json").read_text())
     assert summary["episodes"] == 30 and summary["seeds"] == [0, 1]
+    assert all(summary["checks"].values())  # the run the docs cite meets the targets
     assert "by trial" in (tmp_path / "conformance.md").read_text()
