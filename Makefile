@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[sim,plot,viz,ros2,gym,cluster,test]'
+	$(BIN)/python -m pip install --quiet -e '.[sim,plot,viz,ros2,gym,cluster,mesh,test]'
 	touch $(STAMP)
 
 run: $(STAMP)

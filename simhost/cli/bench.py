@@ -23,6 +23,7 @@ from simhost.evaluation.results_log import ResultsLog, read_lines
 from simhost.evaluation.runner import run_pending
 from simhost.evaluation.summary import learning_trials, load_paper, markdown_tables
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
+from simhost.cli.renderer_option import renderer_from
 
 QUICK = {"limit": 2, "frames": 200, "trials": 5}  # --quick: episodes per robot, frames per trial, trials
 
@@ -91,11 +92,12 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise SystemExit(f"bench: --agent: {exc}") from None
     results = ResultsLog(args.out, {"kind": "bench", "frames": frames, "trials": trials, "episodes": source,
+                                    "renderer": renderer_from(args),
                                     "profile": profile, **({"agent": args.agent} if args.agent else {}),
                                     **({"velocity_robot": args.velocity_robot} if args.velocity_robot != "published" else {})})
     print(f"bench: {len(jobs)} episodes ({len(results.finished & {j.key for j in jobs})} already done),"
           f" {trials} trials × {frames} frames, {args.workers} workers, {args.transport} transport,"
-          f" {args.backend} backend → {args.out}")
+          f" {args.backend} backend, {renderer_from(args)} camera → {args.out}")
     stats = run_pending(jobs, results, pool_settings(args, args.out), backend=args.backend, address=args.address)
     keys = {j.key for j in jobs}
     lines = [line for line in read_lines(results.trials_path) if line["key"] in keys]

@@ -16,6 +16,7 @@ import json
 from pathlib import Path
 
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
+from simhost.cli.renderer_option import renderer_from
 from simhost.cli.run import agent_settings_arg
 from simhost.evaluation.bench import session_line, unfinished
 from simhost.evaluation.conformance import conformance_jobs, load_reference
@@ -80,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         jobs = conformance_jobs(reference, tuple(args.seeds), args.frames, args.agent, args.limit)
     results = ResultsLog(args.out, {"kind": "conformance", "frames": args.frames, "seeds": list(args.seeds),
+                                    "renderer": renderer_from(args),
                                     **({"robot": "velocity"} if args.robot == "velocity" else {}),
                                     **({"agent": args.agent} if args.agent else {})})
     print(f"conformance ({args.robot}): {len(jobs)} episodes × (A2 + {len(args.seeds)} MB seeds),"

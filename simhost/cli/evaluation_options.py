@@ -9,6 +9,7 @@ from pathlib import Path
 from simhost.evaluation.links import TRANSPORTS
 from simhost.evaluation.runner import BACKENDS
 from simhost.evaluation.workers import PoolSettings
+from simhost.cli.renderer_option import add_renderer_option, renderer_from
 
 
 def add_evaluation_options(p: argparse.ArgumentParser) -> None:
@@ -29,10 +30,11 @@ def add_evaluation_options(p: argparse.ArgumentParser) -> None:
                         " drive and collision sensing; docs/model.md V9-V10) or scaled (mass scaled with size)")
     p.add_argument("--max-attempts", type=int, default=2, help="attempts per job before it is reported failed")
     p.add_argument("--job-timeout", type=float, default=3 * 3600.0, help="[s] a job running longer is stopped")
+    add_renderer_option(p)
 
 
 def pool_settings(args: argparse.Namespace, out: Path) -> PoolSettings:
     if args.address is not None and args.backend != "ray":
         raise SystemExit("--address: only with --backend ray")
     return PoolSettings(workers=args.workers, log_dir=out / "logs", max_attempts=args.max_attempts,
-                        job_timeout_s=args.job_timeout, transport=args.transport)
+                        job_timeout_s=args.job_timeout, transport=args.transport, renderer=renderer_from(args))

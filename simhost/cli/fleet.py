@@ -14,6 +14,7 @@ import argparse
 import json
 from pathlib import Path
 
+from simhost.cli.renderer_option import add_renderer_option, renderer_from
 from simhost.evaluation.fleet import FleetSettings, format_fleet, format_scaling, run_fleet
 
 
@@ -37,6 +38,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--trials", type=int, default=2, help="max trials per episode")
     p.add_argument("--out", type=Path, default=Path("results/fleet"), help="the router's and every pair's files")
     p.add_argument("--json", type=Path, default=None)
+    add_renderer_option(p)
     p.set_defaults(handler=run)
 
 
@@ -45,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     for n in args.robots:
         try:
             settings = FleetSettings(robots=n, out=args.out / f"n{n}", seconds=args.seconds, size=args.size,
-                                     max_frames=args.frames, max_trials=args.trials)
+                                     max_frames=args.frames, max_trials=args.trials, renderer=renderer_from(args))
         except ValueError as exc:
             raise SystemExit(f"fleet: {exc}") from None
         result = run_fleet(settings)

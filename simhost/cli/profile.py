@@ -11,6 +11,7 @@ import argparse
 import json
 from pathlib import Path
 
+from simhost.cli.renderer_option import add_renderer_option, renderer_from
 from simhost.evaluation.profiling import MAX_SECONDS, cpu_load, format_table, process_cpu_s, run_profile
 
 __all__ = ["add_parser", "cpu_load", "process_cpu_s"]  # the last two: where deploy/ros2/bench.py found them
@@ -26,13 +27,15 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--size", type=int, default=64, help="[px] camera side")
     p.add_argument("--modes", default="lockstep,realtime", help="comma-separated: lockstep, realtime")
     p.add_argument("--json", type=Path, default=None)
+    add_renderer_option(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     modes = tuple(m.strip() for m in args.modes.split(",") if m.strip())
     try:
-        results = run_profile(args.robot, args.scene, args.size, args.seconds, args.load, modes)
+        results = run_profile(args.robot, args.scene, args.size, args.seconds, args.load, modes,
+                              renderer_from(args))
     except ValueError as exc:
         raise SystemExit(f"profile: {exc}") from None
     print(format_table(results))

@@ -17,6 +17,8 @@ from contextlib import ExitStack
 from pathlib import Path
 
 from protocol.transport import ZenohSettings, free_tcp_endpoint
+from simhost.cli.renderer_option import add_renderer_option, renderer_from
+from simhost.world.engine import WorldSettings
 from simhost.transport.body_link import BodyLink, LinkSettings
 from simhost.task.experiment import EpisodePlan, run_episode
 from simhost.transport.launch import controller_process
@@ -27,6 +29,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("record", help="run one episode and record it to MCAP", description=__doc__,
                             formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, required=True, help="the .mcap file to write")
+    add_renderer_option(p)
     p.add_argument("--body", choices=("kinematic", "sim"), default="kinematic",
                    help="the kinematic body (no physics engine) or the pybullet simulator")
     p.add_argument("--robot", choices=("discrete", "velocity"), default="discrete", help="motor kind")
@@ -61,7 +64,8 @@ def _plan_and_body(args: argparse.Namespace, stack: ExitStack):
 
     episode = episode_at(standard_dataset(args.robot), args.index, f"record: --index: the {args.robot} validation set")
     scene = load_scene(episode.scene_id)
-    body = stack.enter_context(SimBody(scene, SimBodySettings(robot=args.robot)))
+    body = stack.enter_context(SimBody(scene, SimBodySettings(robot=args.robot,
+                                                              world=WorldSettings(renderer=renderer_from(args)))))
     plan = EpisodePlan.for_robot(episode.episode_id, args.robot, {"variant": args.variant},
                                  start=(*episode.start_xy, episode.start_yaw), goal=episode.goal_xy,
                                  geodesic_length=episode.geodesic_distance, success_radius=episode.success_radius,

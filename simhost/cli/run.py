@@ -25,7 +25,8 @@ from simhost.evaluation.trial_report import format_table, plot_trials, trial_row
 from simhost.task.episodes import episode_by_hand, sample_episodes
 from simhost.world.scene_ids import load_scene
 from simhost.world.sim_body import SimBody, SimBodySettings
-from simhost.world.engine import robot_grid
+from simhost.world.engine import WorldSettings, robot_grid
+from simhost.cli.renderer_option import add_renderer_option, renderer_from
 from simhost.viz.run_options import add_options as add_viz_options, attach as attach_viz, hold_live, start_live
 
 DEFAULT_EPISODE = {"discrete": 0, "velocity": 0}
@@ -96,6 +97,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="[s] how long to wait for the controller (with --connect: one you started) before giving up")
     p.add_argument("--out", type=Path, default=Path("results/run"))
     add_viz_options(p)  # --record, --video, --live, --live-port (simhost/viz/run_options.py)
+    add_renderer_option(p)
     p.set_defaults(handler=run)
 
 
@@ -152,7 +154,9 @@ def run(args: argparse.Namespace) -> int:
         bar.update(1)
         bar.set_postfix_str(f"trial {record.spec.trial}: {record.outcome}, {record.collisions} collisions")
 
-    with SimBody(scene, SimBodySettings(robot=args.robot)) as body, ExitStack() as stack:
+    renderer = renderer_from(args)
+    with SimBody(scene, SimBodySettings(robot=args.robot, world=WorldSettings(renderer=renderer))) as body, \
+            ExitStack() as stack:
         if args.connect is None:
             stack.enter_context(controller_process(endpoint, robot=args.robot_id, timing=args.timing,
                                                    log_path=args.out / "controller.log"))
@@ -189,6 +193,7 @@ def run(args: argparse.Namespace) -> int:
         "wall_s": round(wall, 2),
         "frames": frames,
         "frames_per_s": round(frames / wall, 1) if wall > 0 else None,
+        "renderer": renderer,
         "machine": {"platform": platform.platform(), "python": platform.python_version()},
     }
     (args.out / "results.json").write_text(json.dumps(summary, indent=1))

@@ -14,6 +14,7 @@ import argparse
 import json
 from pathlib import Path
 
+from simhost.cli.renderer_option import add_renderer_option, renderer_from
 from simhost.cli.run import agent_settings_arg
 from simhost.evaluation.soak import SoakSettings, format_summary, run_soak
 
@@ -37,6 +38,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--json", type=Path, default=None)
     p.add_argument("--plot", type=Path, default=None, help="PNG: RSS, p99 and misses over time")
     p.add_argument("--quiet", action="store_true", help="no progress bar or per-window lines")
+    add_renderer_option(p)
     p.set_defaults(handler=run)
 
 
@@ -46,6 +48,7 @@ def run(args: argparse.Namespace) -> int:
             seconds=args.minutes * 60.0, out=args.out, window_s=args.window, robot=args.robot, size=args.size,
             max_frames=args.frames, max_trials=args.trials, episode_offset=args.episode_offset, agent=args.agent,
             robot_id=args.robot_id, router=args.router, tracemalloc=not args.no_tracemalloc, barrier_dir=args.barrier,
+            renderer=renderer_from(args),
         )
     except ValueError as exc:
         raise SystemExit(f"soak: {exc}") from None

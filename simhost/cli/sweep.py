@@ -15,6 +15,7 @@ from simhost.cli.run import agent_settings_arg
 from simhost.evaluation.sweep import (BIASES, GRIDS, PUBLISHED_BIAS_SIGMA, SIGMAS, a2_solved_in_bench, default_episode, grid_cells, sweep_jobs,
                                      write_sweep_outputs)
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
+from simhost.cli.renderer_option import renderer_from
 
 # --quick: the published grid's shape on four cells, on an episode A2 reaches unperturbed within the
 # frames, so that the figure shows what noise and bias do: rnd_val_05-005 (5.3 m), the episode of
@@ -92,6 +93,7 @@ def run(args: argparse.Namespace) -> int:
                       velocity_profile=args.velocity_robot)
     results = ResultsLog(args.out, {"kind": "sweep", "episode": episode.episode_id, "trials": trials,
                                     "frames": frames, "seed": args.seed, "grid": args.grid, "dataset": dataset,
+                                    "renderer": renderer_from(args),
                                     **({"velocity_robot": args.velocity_robot} if args.velocity_robot != "published" else {}),
                                     **({"agent": args.agent} if args.agent else {}),
                                     **({"episode_rule": rule} if rule != "geometry" else {}),

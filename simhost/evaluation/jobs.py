@@ -79,6 +79,7 @@ class EpisodeJob:
     bias_v: float = 0.0  # b_v
     velocity_profile: str = "published"  # the velocity robot's body: "published" (the authors' Freight) | "scaled"
     seed: int = 0  # motor-noise seed of trial 1 (trial k: seed + k − 1)
+    renderer: str = "tiny"  # the body's camera: "gl" | "tiny" (`simhost.world.camera`; the pool sets it)
     keep_paths: bool = True  # return the trials' paths (for Fig. 4-like plots)
     extra: dict = field(default_factory=dict)  # copied into every trial line (e.g. sweep cell)
 
@@ -162,12 +163,14 @@ def make_body(job: EpisodeJob, render_cache=None) -> Body:
         from simhost.world.kinematic import KinematicRobot, KinematicSettings, room_with_obstacle
 
         return KinematicRobot(room_with_obstacle(), KinematicSettings(motor=job.robot))
+    from simhost.world.engine import WorldSettings
     from simhost.world.scene_ids import load_scene
     from simhost.world.sim_body import SimBody, SimBodySettings
 
     return SimBody(load_scene(job.scene_id), SimBodySettings(
         robot=job.robot, sigma_omega=job.sigma_omega, bias_omega=job.bias_omega, sigma_v=job.sigma_v,
-        bias_v=job.bias_v, velocity_profile=job.velocity_profile, seed=job.seed), render_cache)
+        bias_v=job.bias_v, velocity_profile=job.velocity_profile, seed=job.seed,
+        world=WorldSettings(renderer=job.renderer)), render_cache)
 
 
 def trial_line(job: EpisodeJob, run: RunSpec, record: TrialRecord, n_run_trials: int) -> dict:
@@ -188,7 +191,7 @@ def trial_line(job: EpisodeJob, run: RunSpec, record: TrialRecord, n_run_trials:
         **({"velocity_profile": job.velocity_profile} if job.robot == "velocity" else {}),
         "profile": (record.agent or {}).get("profile"),  # what the controller ran, its overrides
         "overrides": {k: v for k, v in (record.agent or {}).items() if k not in ("variant", "profile")},
-        "reason": record.reason[:200], "wall_s": round(record.wall_s, 3), **job.extra,
+        "reason": record.reason[:200], "wall_s": round(record.wall_s, 3), "renderer": job.renderer, **job.extra,
     }
 
 

@@ -39,6 +39,7 @@ from protocol.transport import ZenohSettings, free_tcp_endpoint
 from simhost.transport.body_link import BodyLink, LinkSettings
 from simhost.transport.launch import controller_process
 from simhost.world.scene_ids import load_scene
+from simhost.world.engine import WorldSettings
 from simhost.world.sim_body import SimBody, SimBodySettings
 from simhost.task.trial import TrialSpec, run_trial
 
@@ -282,7 +283,7 @@ MODES = ("lockstep", "realtime")
 
 
 def run_profile(robot: str = "velocity", scene_id: str = "val_00", size: int = 64, seconds: float = 10.0,
-                load: int = 0, modes: tuple[str, ...] = MODES) -> dict:
+                load: int = 0, modes: tuple[str, ...] = MODES, renderer: str = "tiny") -> dict:
     """Both (or the given) modes on one body; `{"machine", "settings", <mode>: {...}}`."""
     if not 0 < seconds <= MAX_SECONDS:
         raise ValueError(f"seconds: expected in (0, {MAX_SECONDS:.0f}], got {seconds}")
@@ -295,10 +296,11 @@ def run_profile(robot: str = "velocity", scene_id: str = "val_00", size: int = 6
     start = ((x0 + x1) / 2, (y0 + y1) / 2, 0.0)
     goal = (x1 + 50.0, y1 + 50.0)  # outside the scene: never reached, so every frame counts
     results: dict = {"machine": {**machine_info(), "extra_load": load},
-                     "settings": {"robot": robot, "scene": scene_id, "size": size, "seconds": seconds,
+                     "settings": {"robot": robot, "scene": scene_id, "size": size, "seconds": seconds, "renderer": renderer,
                                   "rate_hz": RATE_HZ}}
     with ExitStack() as stack:
-        body = stack.enter_context(SimBody(scene, SimBodySettings(robot=robot, width=size, height=size)))
+        body = stack.enter_context(SimBody(scene, SimBodySettings(robot=robot, width=size, height=size,
+                                                                  world=WorldSettings(renderer=renderer))))
         stack.enter_context(cpu_load(load, seconds=len(modes) * (seconds + 15) + 5))
         for mode in modes:
             results[mode] = profile_mode(mode, body, start, goal, seconds)

@@ -46,6 +46,8 @@ class ResultsLog:
         run_path = self.out / "run.json"
         if run_path.exists():
             previous = json.loads(run_path.read_text())
+            if "renderer" in settings and "renderer" not in previous:
+                previous["renderer"] = "tiny"  # written before the GL camera: every frame was TinyRenderer's
             if previous != settings:
                 changed = sorted(k for k in set(previous) | set(settings) if previous.get(k) != settings.get(k))
                 raise UsageError(

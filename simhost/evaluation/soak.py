@@ -41,6 +41,7 @@ from simhost.transport.body_link import BodyLink, LinkSettings
 from simhost.transport.launch import controller_process
 from simhost.transport.router import client_config, client_settings, write_config
 from simhost.world.scene_ids import load_scene
+from simhost.world.engine import WorldSettings
 from simhost.world.sim_body import SimBody, SimBodySettings
 
 RATE_HZ = 30.0  # [Hz] the body's real-time rate (TrialSpec's default)
@@ -55,6 +56,7 @@ class SoakSettings:
     window_s: float = 60.0  # [s] one report per window
     robot: str = "velocity"  # "velocity" | "discrete"
     size: int = 64  # [px] camera side
+    renderer: str = "tiny"  # the camera: "gl" | "tiny" (`simhost.world.camera`)
     max_frames: int = 450  # per trial (15 s at 30 Hz)
     max_trials: int = 4  # per episode (ends earlier once learning finished)
     episode_offset: int = 0  # first episode of the validation set
@@ -155,8 +157,8 @@ def run_soak(s: SoakSettings, progress: bool = True, log: logging.Logger | None 
             if scene_id not in bodies:
                 for old in list(bodies):
                     bodies.pop(old).close()
-                bodies[scene_id] = SimBody(load_scene(scene_id), SimBodySettings(robot=s.robot, width=s.size,
-                                                                                   height=s.size))
+                bodies[scene_id] = SimBody(load_scene(scene_id), SimBodySettings(
+                    robot=s.robot, width=s.size, height=s.size, world=WorldSettings(renderer=s.renderer)))
             return bodies[scene_id]
 
         stack.callback(lambda: [b.close() for b in bodies.values()])

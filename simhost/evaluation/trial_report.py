@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
+import numpy as np
+
 from simhost.world.occupancy import blocks_robot
 from simhost.world.scene_model import Box, Cylinder, Scene
 from simhost.task.trial import TrialRecord
@@ -39,7 +41,7 @@ def plot_trials(scene: Scene, records: Sequence[TrialRecord], path: Path, title:
                 robot_height: float = 1.5) -> None:
     """Top-down scene with every trial's path: colour by trial, collisions as red crosses,
     start (green circle) and goal (gold star). Solids above the robot (door lintels, table tops
-    it passes under) are drawn faintly."""
+    it passes under) are drawn faintly; a mesh scene's blocked cells at the robot's height grey."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -47,6 +49,14 @@ def plot_trials(scene: Scene, records: Sequence[TrialRecord], path: Path, title:
     from matplotlib.patches import Circle, Polygon
 
     fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
+    if scene.mesh_path is not None:  # a mesh has no solids to outline: its occupancy at the robot's height
+        from simhost.world.engine import mesh_occupancy
+
+        grid = mesh_occupancy(scene, robot_height)
+        ny, nx = grid.shape
+        ox, oy = grid.origin
+        ax.imshow(np.where(grid.occupied, 1.0, np.nan), origin="lower", cmap="Greys", vmin=0, vmax=1.25,
+                  extent=(ox, ox + nx * grid.resolution, oy, oy + ny * grid.resolution), interpolation="nearest")
     for solid in scene.solids:
         is_wall = solid in scene.walls
         colour = "#333333" if is_wall else ("#b48a5a" if solid.movable else "#8c8c8c")

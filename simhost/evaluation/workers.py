@@ -44,6 +44,7 @@ class PoolSettings:
     start_timeout_s: float = 120.0  # [s] a worker must report ready within this
     die_on_first_attempt: frozenset[str] = field(default_factory=frozenset)  # fault injection (tests)
     transport: str = "inproc"  # "inproc" | "zenoh" (`links.py`)
+    renderer: str = "tiny"  # the camera of every job's bodies: "gl" | "tiny" (`simhost.world.camera`)
 
     def __post_init__(self) -> None:
         check_transport(self.transport)

@@ -6,8 +6,9 @@ else talks to a `World` through named accessors.
 
 Rendering: by `WorldSettings.renderer` (`camera.py`): pybullet's ER_TINY_RENDERER (CPU,
 deterministic: "tiny") or the GL camera (moderngl on EGL, `gl_camera.py`: "gl"), the same view
-and projection matrices for both; square 90°×90° field of view by default. Textures are drawn by `textures.py`, written as PNG to a per-world directory and
-mapped by texture coordinates in metres / `Texture.scale`, so a pattern keeps its physical
+and projection matrices for both; square 90°×90° field of view by default. Textures are drawn
+by `textures.py`, written as PNG to a per-world directory and mapped by texture coordinates in
+metres / `Texture.scale`, so a pattern keeps its physical
 size on any surface (a 10 m wall is not one stretched tile). Robot bodies carry no visual
 shape, so a camera placed inside its robot sees the room, not the robot.
 """
@@ -19,6 +20,7 @@ import logging
 import math
 import shutil
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 import cv2
@@ -35,6 +37,8 @@ log = logging.getLogger("simhost.world.engine")
 
 _MAX_RAYS = 16383  # results one rayTestBatch call returns at most (16384 rays give 16383 results)
 _EYE_NUDGE = 1.2345e-5  # [m] see World.render
+LARGE_SCENE_M = 50.0  # [m] a side beyond this is not a building: occupancy_by_raycast says what it will cost
+MAX_GRID_CELLS = 200_000_000  # an occupancy grid beyond this is refused (memory and hours of rays)
 
 
 @dataclass(frozen=True)
@@ -375,9 +379,11 @@ class World:
 
     # ------------------------------------------------------------------ rays
 
-    def ray_test(self, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def ray_test(self, starts: np.ndarray, ends: np.ndarray,
+                 progress=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Batched ray casts. starts, ends: (n, 3) [m]. Returns (body id (n,) int, −1 = no hit,
-        hit fraction (n,), hit position (n, 3)). Robots are reported like any body."""
+        hit fraction (n,), hit position (n, 3)). Robots are reported like any body. `progress`:
+        a tqdm bar advanced by the rays cast."""
         starts = np.asarray(starts, dtype=np.float64).reshape(-1, 3)
         ends = np.asarray(ends, dtype=np.float64).reshape(-1, 3)
         n = len(starts)
@@ -392,6 +398,8 @@ class World:
             ids[a:b] = [r[0] for r in res]
             frac[a:b] = [r[2] for r in res]
             pos[a:b] = [r[3] for r in res]
+            if progress is not None:
+                progress.update(b - a)
         return ids, frac, pos
 
     def occupancy_by_raycast(self, resolution: float, z: float, z_min: float = 0.02,
@@ -411,6 +419,20 @@ class World:
             raise ValueError(f"occupancy: expected resolution > 0 and z > z_min, got {resolution}, {z}, {z_min}")
         x0, y0, x1, y1 = bounds if bounds is not None else self.scene.bounds
         nx, ny = int(math.ceil((x1 - x0) / resolution)), int(math.ceil((y1 - y0) / resolution))
+        rays = nx * ny * (2 + 4 * heights)
+        seconds = rays / self._ray_rate()
+        if max(x1 - x0, y1 - y0) > LARGE_SCENE_M or nx * ny > MAX_GRID_CELLS:
+            what = (f"{self.scene.scene_id}: {x1 - x0:.0f} × {y1 - y0:.0f} m, far beyond a building"
+                    f" (> {LARGE_SCENE_M:.0f} m a side): its occupancy grid at {resolution * 100:g} cm is"
+                    f" {nx} × {ny} cells, {rays:.2e} rays, about {_duration(seconds)} on this machine")
+            if nx * ny > MAX_GRID_CELLS:
+                raise ValueError(f"{what}; over {MAX_GRID_CELLS:.0e} cells, not attempted: crop the mesh to the"
+                                 " building, or check its units (a mesh in millimetres is 1000 times too big)")
+            log.warning("%s; check the mesh's units if that is not meant", what)
+        from tqdm import tqdm
+
+        bar = tqdm(total=rays, unit="ray", unit_scale=True, desc="occupancy by ray casting", disable=seconds < 10,
+                   leave=False)
         xs = x0 + (np.arange(nx) + 0.5) * resolution
         ys = y0 + (np.arange(ny) + 0.5) * resolution
         gx, gy = np.meshgrid(xs, ys)  # (ny, nx)
@@ -418,7 +440,7 @@ class World:
         flat = np.stack([gx.ravel(), gy.ravel()], axis=1)
 
         def cast(starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            ids, _, pos = self.ray_test(starts, ends)
+            ids, _, pos = self.ray_test(starts, ends, bar)
             hit = ids >= 0
             if self._robots:
                 hit &= ~np.isin(ids, list(self._robots))
@@ -443,7 +465,18 @@ class World:
                     i = np.floor((hp[:, 1] - y0) / resolution).astype(int)
                     ok = (i >= 0) & (i < ny) & (j >= 0) & (j < nx)
                     occ[i[ok], j[ok]] = True
+        bar.close()
         return OccupancyGrid(origin=(x0, y0), resolution=resolution, occupied=occ)
+
+    def _ray_rate(self) -> float:
+        """[rays/s] of this world's ray casts, from one timed batch (for the time a grid will take)."""
+        n = 4096
+        x0, y0, x1, y1 = self.scene.bounds
+        rng = np.random.default_rng(0)
+        starts = np.column_stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n), np.full(n, 1.0)])
+        t = time.perf_counter()
+        self.ray_test(starts, starts + np.array([0.05, 0.0, -0.9]))
+        return n / max(time.perf_counter() - t, 1e-6)
 
     # ------------------------------------------------------------------ state
 
@@ -595,6 +628,17 @@ def _grid_quad(x0: float, y0: float, x1: float, y1: float, z: float, scale: floa
             idx += [a, b, c, a, c, d] if up else [a, c, b, a, d, c]
     return verts, idx, uvs, normals
 
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds:.0f} s" if seconds < 120 else (f"{seconds / 60:.0f} min" if seconds < 7200 else f"{seconds / 3600:.1f} h")
+
+
+def mesh_occupancy(scene: Scene, height: float, resolution: float = 0.05) -> OccupancyGrid:
+    """The blocked cells of a mesh scene at a robot's height band (ray cast, not inflated): what
+    the top-down pictures draw for a mesh."""
+    with World(scene, WorldSettings(renderer="tiny")) as world:
+        return world.occupancy_by_raycast(resolution, z=height)
 
 
 def robot_grid(scene: Scene, robot: str, resolution: float = 0.05) -> OccupancyGrid:

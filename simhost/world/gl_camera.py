@@ -4,7 +4,8 @@ What it draws is what TinyRenderer draws (`camera.py`): the same triangles, text
 procedural texture images (`textures.texture_image`, sampled nearest, repeating, as TinyRenderer
 does), the same view and projection matrices (`World._render` computes them once for both) and
 TinyRenderer's light: intensity = ambient + min(diffuse · max(0, n · l), 1 − ambient), l the
-unit light direction, n the interpolated world normal, no shadows, no specular. Differences left:
+unit light direction, n the world normal (per vertex: solids' faces are flat), no shadows, no
+specular. Differences left:
 GL interpolates texture coordinates perspective-correctly (TinyRenderer does not, which is why
 the floor is cut into 1 m tiles: textures seen at a grazing angle differ), and TinyRenderer drops
 a triangle that crosses the eye's plane where GL clips it (a surface within centimetres of the
@@ -101,7 +102,10 @@ in vec3 in_rgb;
 in float in_layer;
 in float in_slot;
 in float in_seg;
-out vec3 v_nrm;
+uniform vec3 u_light;
+uniform float u_ambient;
+uniform float u_diffuse;
+out float v_intensity;
 out vec2 v_uv;
 out vec3 v_rgb;
 flat out float v_layer;
@@ -109,12 +113,14 @@ flat out float v_seg;
 void main() {
 #ifdef MOVABLE
     mat4 m = u_models[int(in_slot + 0.5)];
-    v_nrm = mat3(m) * in_nrm;
+    vec3 n = mat3(m) * in_nrm;
     gl_Position = u_vp * (m * vec4(in_pos, 1.0));
 #else
-    v_nrm = in_nrm;
+    vec3 n = in_nrm;
     gl_Position = u_vp * vec4(in_pos, 1.0);
 #endif
+    // per vertex: the faces of solids are flat (one normal), a mesh's normals vary slowly
+    v_intensity = u_ambient + min(u_diffuse * max(0.0, dot(normalize(n), u_light)), 1.0 - u_ambient);
     v_uv = in_uv;
     v_rgb = in_rgb;
     v_layer = in_layer;
@@ -126,11 +132,8 @@ _FRAGMENT = """
 #version 330
 uniform sampler2DArray u_textures;
 uniform sampler2D u_image;
-uniform vec3 u_light;
-uniform float u_ambient;
-uniform float u_diffuse;
 uniform bool u_segmentation;
-in vec3 v_nrm;
+in float v_intensity;
 in vec2 v_uv;
 in vec3 v_rgb;
 flat in float v_layer;
@@ -149,9 +152,7 @@ void main() {
 #else
     vec3 base = v_rgb;
 #endif
-    float lit = max(0.0, dot(normalize(v_nrm), u_light));
-    float intensity = u_ambient + min(u_diffuse * lit, 1.0 - u_ambient);
-    f_color = vec4(base * intensity, 1.0);
+    f_color = vec4(base * v_intensity, 1.0);
 }
 """
 
@@ -300,13 +301,14 @@ class GLCamera:
     def render(self, view: Sequence[float], proj: Sequence[float], width: int, height: int) -> np.ndarray:
         """(height, width, 3) uint8 RGB, row 0 at the top (pybullet's order)."""
         fbo = self._draw(view, proj, width, height, segmentation=False)
-        raw = np.frombuffer(fbo.read(components=3), dtype=np.uint8).reshape(height, width, 3)
-        return np.ascontiguousarray(raw[::-1])
+        # RGBA: Mesa reads it as a copy, RGB through a slow conversion (0.5 ms at 256 px)
+        raw = np.frombuffer(fbo.read(components=4), dtype=np.uint8).reshape(height, width, 4)
+        return np.ascontiguousarray(raw[::-1, :, :3])
 
     def segmentation(self, view: Sequence[float], proj: Sequence[float], width: int, height: int) -> np.ndarray:
         """(height, width) int: the pybullet body id seen in each pixel, −1 where nothing is."""
         fbo = self._draw(view, proj, width, height, segmentation=True)
-        raw = np.frombuffer(fbo.read(components=3), dtype=np.uint8).reshape(height, width, 3)[::-1].astype(np.int64)
+        raw = np.frombuffer(fbo.read(components=4), dtype=np.uint8).reshape(height, width, 4)[::-1].astype(np.int64)
         return np.where(raw[:, :, 2] == 255, raw[:, :, 0] + 256 * raw[:, :, 1], -1)
 
     def release(self) -> None:

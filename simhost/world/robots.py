@@ -34,7 +34,7 @@ from typing import Literal
 import numpy as np
 import pybullet as p
 
-from simhost.world.engine import World
+from simhost.world.engine import World, WorldSettings
 from simhost.world.freight import (
     FREIGHT_BASE_COM,
     FREIGHT_BASE_MASS,
@@ -693,7 +693,8 @@ class VelocityRobot:
 # ====================================================================== benchmark
 
 
-def render_benchmark(frames: int = 200, width: int = 64, height: int = 64, scene_id: str = "val_00") -> dict[str, float]:
+def render_benchmark(frames: int = 200, width: int = 64, height: int = 64, scene_id: str = "val_00",
+                     renderer: str = "tiny") -> dict[str, float]:
     """Time camera frames and steps of both robots in one validation scene.
 
     Returns milliseconds per call: "discrete_render", "velocity_render", "discrete_step" (one
@@ -706,7 +707,7 @@ def render_benchmark(frames: int = 200, width: int = 64, height: int = 64, scene
     out: dict[str, float] = {}
     x0, y0, x1, y1 = scene.bounds
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    with World(scene) as world:
+    with World(scene, WorldSettings(renderer=renderer)) as world:
         robot = DiscreteRobot(world)
         robot.reset(cx, cy, 0.0)
         t = time.perf_counter()
@@ -720,7 +721,7 @@ def render_benchmark(frames: int = 200, width: int = 64, height: int = 64, scene
             robot.apply(MotorCommand(action="left"))
             robot.step()
         out["discrete_render"] = (time.perf_counter() - t) / frames * 1e3 - out["discrete_step"]
-    with World(scene) as world:
+    with World(scene, WorldSettings(renderer=renderer)) as world:
         robot_v = VelocityRobot(world)
         robot_v.reset(cx, cy, 0.0)
         t = time.perf_counter()
