@@ -34,7 +34,7 @@ def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
          "--bench", str(data / "bench"), "--bench", str(data / "bench_velocity_random"),
          "--sweep", str(data / "sweep"), "--sweep", str(data / "sweep_a2solved"),
          "--conformance", str(conformance / "mbcx_seeds012"), str(conformance / "mbcx_seeds345"),
-         "--conformance", str(conformance / "published_pn_seeds012"), str(conformance / "published_pn_seeds345"),
+         "--conformance", str(conformance / "published_seeds012"), str(conformance / "published_seeds345"),
          "--findings", str(root / "docs" / "findings.md"), "--out", str(out)],
         cwd=root, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
