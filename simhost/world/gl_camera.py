@@ -14,9 +14,10 @@ shifted by half a pixel to match, so edges fall in the same pixels
 (`camera_agreement.py`, `tests/simhost/test_gl_camera.py`).
 
 Cost, where it goes on llvmpipe: vertices (every triangle sent is transformed) and pixels. So:
-- all static geometry lives in one vertex buffer in world coordinates, cut into square chunks
-  of `chunk_m` metres (triangles sorted by chunk); a frame draws only the chunks whose bounding
-  box meets the view frustum (the whole scene in one draw call when all are in view);
+- all static geometry lives in one vertex buffer in world coordinates; a large one (a mesh of
+  ≥ CHUNKED_FROM triangles) is cut into square chunks of `chunk_m` metres, each chunk's
+  triangles and vertices contiguous, and a frame draws only the chunks whose bounding box meets
+  the view frustum, neighbouring chunks in one draw call;
 - movable bodies (the velocity robot's chairs) are drawn from their own frame with a per-body
   model matrix, their pose read from pybullet every frame (`poses` callback);
 - all procedural textures are layers of one texture array, so one draw call covers every solid.
@@ -157,6 +158,7 @@ void main() {
 """
 
 _FLOATS = 14  # pos 3, normal 3, uv 2, rgb 3, layer, slot, seg
+CHUNKED_FROM = 20_000  # triangles: a smaller batch is drawn whole, in one call (culling would cost more)
 _SIZES = {"in_pos": 3, "in_nrm": 3, "in_uv": 2, "in_rgb": 3, "in_layer": 1, "in_slot": 1, "in_seg": 1}
 
 
@@ -179,7 +181,7 @@ class _Batch:
             offset += len(verts)
         triangles = np.concatenate(tris)
         self.chunks = None
-        if chunk_m is not None:
+        if chunk_m is not None and len(triangles) >= CHUNKED_FROM:
             order, self.chunks = _chunks(data[:, :3], triangles, chunk_m)
             data, triangles = _contiguous(data, triangles[order], self.chunks)
         self.triangles = len(triangles)
@@ -194,15 +196,21 @@ class _Batch:
         if name in self.prog:
             self.prog[name].value = value
 
-    def ranges(self, vp: np.ndarray, eye: np.ndarray) -> list[tuple[int, int]]:
-        """(first triangle, count) runs to draw: the chunks in the frustum, nearest first (so the
-        depth test rejects what is hidden before it is shaded); everything when not chunked."""
+    def ranges(self, vp: np.ndarray) -> list[tuple[int, int]]:
+        """(first triangle, count) runs to draw: the chunks in the frustum, neighbours in the buffer
+        merged into one draw call (a draw call costs llvmpipe about as much as a thousand
+        triangles); everything when the batch is not chunked."""
         if self.chunks is None:
             return [(0, self.triangles)]
         starts, counts, lo, hi = self.chunks
         seen = np.flatnonzero(_in_frustum(vp, lo, hi))
-        gap = np.maximum(0.0, np.maximum(lo[seen] - eye, eye - hi[seen]))
-        return [(int(starts[k]), int(counts[k])) for k in seen[np.argsort(np.einsum("ki,ki->k", gap, gap), kind="stable")]]
+        if len(seen) == 0:
+            return []
+        s, n = starts[seen], counts[seen]
+        breaks = np.flatnonzero(s[1:] != s[:-1] + n[:-1]) + 1
+        firsts = np.r_[0, breaks]
+        ends = np.r_[breaks, len(seen)]
+        return [(int(s[a]), int(s[b - 1] + n[b - 1] - s[a])) for a, b in zip(firsts, ends)]
 
     def release(self) -> None:
         for r in (self.vao, self.prog, self.vbo, self.ibo):
@@ -282,8 +290,6 @@ class GLCamera:
         shift = np.eye(4)
         shift[0, 3], shift[1, 3] = 1.0 / width, 1.0 / height  # half a pixel: TinyRenderer samples pixel corners
         vp = shift @ np.asarray(proj, dtype=np.float64).reshape(4, 4).T @ np.asarray(view, dtype=np.float64).reshape(4, 4).T
-        v = np.asarray(view, dtype=np.float64).reshape(4, 4).T
-        eye = -v[:3, :3].T @ v[:3, 3]
         vp_bytes = vp.T.astype(np.float32).tobytes()  # column-major, as GL reads it
         if self._movable is not None:
             for k, (pos, orn) in enumerate(self._poses(self._movable_bodies)):
@@ -294,7 +300,7 @@ class GLCamera:
         for b in self._batches:
             b.prog["u_vp"].write(vp_bytes)
             b.set("u_segmentation", segmentation)
-            for first, count in b.ranges(vp, eye):
+            for first, count in b.ranges(vp):
                 b.vao.render(vertices=3 * count, first=3 * first)
         return fbo
 

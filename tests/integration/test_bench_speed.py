@@ -16,11 +16,21 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_bench_speed_reports_stages_and_both_transports(tmp_path: Path) -> None:
     out = subprocess.run([sys.executable, "-m", "simhost", "--log-level", "WARNING", "bench-speed", "--frames", "60",
-                          "--robot", "velocity", "--json", str(tmp_path / "speed.json")],
-                         cwd=ROOT, capture_output=True, text=True, timeout=180)
+                          "--robot", "velocity", "--render-frames", "8", "--json", str(tmp_path / "speed.json")],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stdout + out.stderr
     assert "by stage" in out.stdout and "inproc fps" in out.stdout
-    r = json.loads((tmp_path / "speed.json").read_text())["robots"]["velocity"]
+    results = json.loads((tmp_path / "speed.json").read_text())
+    renderers = set(results["inproc_fps_by_renderer"])
+    assert "tiny" in renderers and renderers <= {"tiny", "gl"}
+    for table in ("render", "render_mesh"):  # every renderer at both sizes, on the scene and on the mesh
+        assert set(results[table]) - {"mesh"} == renderers
+        for renderer in renderers:
+            for size in ("64", "256"):
+                cell = results[table][renderer][size]
+                assert cell["n"] == 8 and 0 < cell["p50_ms"] <= cell["p99_ms"]
+    assert results["render_mesh"].get("gl", {}).get("triangles", 100_000) >= 100_000
+    r = results["robots"]["velocity"]
     stages = r["stages"]["stages"]
     assert set(stages) == set(STAGES)
     assert all(stages[s]["n"] >= 50 for s in STAGES)
