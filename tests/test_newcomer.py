@@ -63,7 +63,7 @@ RULES: dict[tuple[str, ...], Rule] = {
     ("simhost", "conformance"): Rule(args=("--limit", "1", "--seeds", "0", "--frames", "40", *EVAL),
                                      outputs=("results/conformance/conformance.md",)),
     ("simhost", "kinematic"): Rule(args=("--trials", "1", "--frames", "60"), outputs=("results/kinematic/results.json",)),
-    ("simhost", "bench-speed"): Rule(args=("--frames", "30", "--robot", "discrete")),
+    ("simhost", "bench-speed"): Rule(args=("--frames", "30", "--robot", "discrete", "--render-frames", "0")),
     ("simhost", "robot-figures"): Rule(args=("--profile", "published")),
     ("simhost", "profile"): Rule(args=("--seconds", "1")),
     ("simhost", "soak"): Rule(args=("--minutes", "0.1", "--window", "3", "--frames", "60")),
