@@ -22,11 +22,10 @@ mean collisions within ±25 %. With `limit`, the authors' figures are those of t
 
 from __future__ import annotations
 
+import json
 import statistics
 from dataclasses import dataclass
 from pathlib import Path
-
-import json
 
 from simhost.evaluation.jobs import EpisodeJob, RunSpec, job_from_episode
 from simhost.task.datasets import DATA_DIR, standard_dataset
