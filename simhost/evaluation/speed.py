@@ -261,7 +261,7 @@ def run_speed(scene: Scene, frames: int = 600, size: int = 64, robots: tuple[str
     start = ((x0 + x1) / 2, (y0 + y1) / 2, 0.0)
     far_goal = (x1 + 100.0, y1 + 100.0)  # outside the scene: never reached, so every frame is measured
     results: dict = {"machine": machine or {}, "scene": scene.scene_id, "size": size, "frames": frames,
-                     "renderer": renderer, "lp_num_threads": os.environ.get("LP_NUM_THREADS"),
+                     "renderer": renderer,
                      "pid": os.getpid(), "robots": {}}
     for robot in robots:
         body = measure_body(scene, robot, frames, size, start, renderer)
@@ -284,6 +284,7 @@ def run_speed(scene: Scene, frames: int = 600, size: int = 64, robots: tuple[str
         results["render_mesh"] = _measure_mesh(scene, render_frames, mesh_dir)
         if "error" not in results["render_mesh"]:
             results["render_mesh_speedup"] = render_speedups(results["render_mesh"])
+    results["lp_num_threads"] = os.environ.get("LP_NUM_THREADS")  # the GL camera sets it at its first frame
     return results
 
 
@@ -307,8 +308,8 @@ def _measure_mesh(scene: Scene, frames: int, mesh_dir: str | None) -> dict:
         mesh_scene = load_scene(str(path))
         loaded = time.perf_counter() - t0
         out = measure_render(mesh_scene, frames)
-    out["mesh"] = {"made_from": scene.scene_id, "make_s": round(made, 2), "load_s": round(loaded, 2),
-                   "file_mb": round(path.stat().st_size / 1e6, 1) if path.exists() else None}
+        out["mesh"] = {"made_from": scene.scene_id, "make_s": round(made, 2), "load_s": round(loaded, 2),
+                       "file_mb": round(path.stat().st_size / 1e6, 1)}
     return out
 
 
