@@ -38,6 +38,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--a2-solved-from", type=Path, default=None, metavar="BENCH",  # exclusive with --episode
                    help="choose the episode by the same rule among those A2 solved in this `bench --out`"
                         " directory (simhost/evaluation/sweep.py says why)")
+    p.add_argument("--dataset", default=None, metavar="SET",
+                   help="the standard velocity set the episode comes from (e.g. velocity_random, velocity,"
+                        " velocity_house; default: the grid's, velocity_random for published, velocity for paper)")
     p.add_argument("--grid", choices=GRIDS, default="published",
                    help="published (default): the authors' sweeps (V12), σ at b = 0 and b at σ = 0.05, noise on"
                         " both channels, SPL by straight line, on the random-pair velocity set; paper: the text's"
@@ -62,14 +65,18 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from simhost.task.datasets import standard_dataset
+    from simhost.task.datasets import STANDARD_SETS, standard_dataset
 
     q = QUICK if args.quick else {"sigmas": None, "biases": None, "trials": 20, "frames": 500, "episode": None}
     cells = grid_cells(args.grid, args.sigmas or q["sigmas"], args.biases or q["biases"])
     trials, frames = args.trials or q["trials"], args.frames or q["frames"]
-    dataset = "velocity_random" if args.grid == "published" else "velocity"
+    dataset = args.dataset or ("velocity_random" if args.grid == "published" else "velocity")
+    if dataset not in STANDARD_SETS or STANDARD_SETS[dataset][0] != "velocity":
+        velocity_sets = sorted(k for k, (robot, _) in STANDARD_SETS.items() if robot == "velocity")
+        raise SystemExit(f"sweep: --dataset {dataset!r}: expected one of {velocity_sets}")
     episodes = standard_dataset(dataset)
-    if args.quick and args.episode is None and args.a2_solved_from is None and args.grid == "published":
+    if args.quick and args.episode is None and args.a2_solved_from is None and args.grid == "published" \
+            and args.dataset is None:  # the quick episode is of the default set
         args.episode = q["episode"]
     if args.episode is not None and args.a2_solved_from is not None:
         raise SystemExit("sweep: give --episode or --a2-solved-from, not both")

@@ -24,6 +24,7 @@ class ConformanceRuns:
     agent: dict  # the run's --agent settings (the profile among them when not the default)
     lines: list[dict]
     sources: tuple[Path, ...]
+    notes: tuple[str, ...] = ()  # run.json's `note`s: how a directory relates to the code of now
 
     @property
     def note(self) -> str:
@@ -35,7 +36,7 @@ class ConformanceRuns:
 
 def read_runs(dirs: list[Path]) -> ConformanceRuns:
     """The runs in `dirs` together (ConformanceRunsError when they cannot be)."""
-    lines, agents, robots = [], set(), set()
+    lines, agents, robots, notes = [], set(), set(), []
     for d in dirs:
         run_file = Path(d) / "run.json"
         if not run_file.exists():
@@ -43,12 +44,14 @@ def read_runs(dirs: list[Path]) -> ConformanceRuns:
         settings = json.loads(run_file.read_text())
         agents.add(json.dumps(settings.get("agent", {}), sort_keys=True))
         robots.add(settings.get("robot", "discrete"))
+        if settings.get("note") and settings["note"] not in notes:
+            notes.append(settings["note"])
         lines += read_lines(Path(d) / "trials.jsonl")
     if len(agents) > 1:
         raise ConformanceRunsError(f"the directories ran other settings ({sorted(agents)})")
     if len(robots) > 1:
         raise ConformanceRunsError(f"the directories ran other robots ({sorted(robots)})")
-    return ConformanceRuns(robots.pop(), json.loads(agents.pop()), lines, tuple(Path(d) for d in dirs))
+    return ConformanceRuns(robots.pop(), json.loads(agents.pop()), lines, tuple(Path(d) for d in dirs), tuple(notes))
 
 
 def tables(runs: ConformanceRuns) -> tuple[dict, str]:

@@ -107,14 +107,13 @@ def bench_section(bench: Path, figures: Path, docs: Path, paper: dict | None, pr
     counts = ", ".join(f"{robot} {sum(e.robot == robot for e in episodes)}" for robot in summary)
     quick = settings["frames"] < 500 or settings["trials"] < 20
     agent = settings.get("agent") or {}
-    profiles = sorted({d.get("profile", "published") for d in settings.get("profile", {}).values()}) \
-        or ["paper"]  # results made before profiles existed ran the paper's text
-    base = f"{' and '.join(profiles)} profile"
+    base = _profiles_in_words(settings.get("profile", {}))
     title = base if not agent else f"{base}, with " + ", ".join(f"`{k}` = `{json.dumps(v)}`" for k, v in agent.items())
     standard = settings["episodes"].startswith("standard")
     dataset = settings["episodes"] if standard else _project_relative(settings["episodes"])
     md = [f"## Benchmark: ablations and memory consolidation, {title}"
           + ("" if standard else f", episodes `{Path(dataset).name}`"), ""]
+    md += _note(settings)
     estimate = ""
     if standard:
         from simhost.task.datasets import EPISODES_PER_ROBOT
@@ -178,6 +177,28 @@ def _project_relative(path: str) -> str:
         return path
 
 
+def _profiles_in_words(by_robot: dict[str, dict]) -> str:
+    """A run's profiles (run.json "profile": robot → the controller's recorded settings), with any
+    rule set apart from the profile: "published profile", or one phrase per robot when they differ."""
+    if not by_robot:
+        return "paper profile"  # results made before profiles existed ran the paper's text
+
+    def words(d: dict) -> str:
+        rules = {k: v for k, v in d.items() if k not in ("profile", "variant")}
+        extra = ", ".join(f"`{k}` = `{json.dumps(v)}`" for k, v in rules.items())
+        return f"{d.get('profile', 'published')} profile" + (f" with {extra}" if extra else "")
+
+    phrases = {robot: words(d) for robot, d in by_robot.items()}
+    if len(set(phrases.values())) == 1:
+        return next(iter(phrases.values()))
+    return "; ".join(f"{robot}: {phrase}" for robot, phrase in phrases.items())
+
+
+def _note(settings: dict) -> list[str]:
+    """The run.json's `note` (how a result directory relates to the code of now), as a quote."""
+    return [f"> {settings['note']}", ""] if settings.get("note") else []
+
+
 def sweep_section(sweep: Path, figures: Path, docs: Path, prefix: str = "") -> list[str]:
     from simhost.evaluation.figures import plot_sweep
 
@@ -188,6 +209,7 @@ def sweep_section(sweep: Path, figures: Path, docs: Path, prefix: str = "") -> l
     rows = sweep_summary(lines)
     finished = {line["key"] for line in lines}
     md = [f"## Robustness sweep: motor noise and bias (velocity robot), episode `{settings['episode']}`", ""]
+    md += _note(settings)
     if settings["trials"] < 20 or settings["frames"] < 500:
         md += [f"**A reduced run** ({settings['trials']} trials of at most {settings['frames']} frames per cell).", ""]
     rule = settings.get("episode_rule", "geometry")
@@ -223,7 +245,7 @@ def conformance_section(groups: list[list[Path]]) -> list[str]:
     for dirs in groups:
         runs = read_runs(dirs)
         text = tables(runs)[1].replace("### ", "#### ").replace("## ", "### ")
-        md += [text, f"From {', '.join(f'`{d}`' for d in dirs)}.", ""]
+        md += [text, *(f"> {note}\n" for note in runs.notes), f"From {', '.join(f'`{d}`' for d in dirs)}.", ""]
     return md
 
 
