@@ -35,7 +35,7 @@ from simhost.world.scene_model import Texture
 RENDERERS = ("gl", "tiny")
 RENDERER_CHOICES = ("auto", *RENDERERS)
 GL_INSTALL_HINT = ("install moderngl (pip install -e '.[sim]') and Mesa's EGL"
-                   " (Debian/Ubuntu: apt-get install libegl1 libgl1-mesa-dri)")
+                   " (Debian/Ubuntu: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri)")
 
 log = logging.getLogger("simhost.world.camera")
 

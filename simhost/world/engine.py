@@ -374,6 +374,11 @@ class World:
         return VisualPart(body=self._bodies["mesh"], vertices=m.vertices, indices=m.faces, normals=m.normals,
                           uvs=m.uvs, image=m.image, colors=m.colors)
 
+    def visual_parts(self) -> list[VisualPart]:
+        """What the bodies built from the scene's solids, floor and ceiling look like (the GL
+        camera's geometry; a mesh environment is read from its file instead)."""
+        return list(self._visuals)
+
     def _poses(self, bodies) -> list:
         return [p.getBasePositionAndOrientation(b, physicsClientId=self.client) for b in bodies]
 

@@ -25,7 +25,7 @@ def scene_mesh(scene: Scene, min_triangles: int = 0, texture_px: int = 64) -> Me
     except ImportError:
         raise ValueError(f"scene_mesh needs trimesh: {MESH_HINT}") from None
     with World(scene, WorldSettings(renderer="tiny")) as world:
-        parts = list(world._visuals)  # noqa: SLF001 - the geometry the world built, as the cameras see it
+        parts = world.visual_parts()
     vertices, faces, colours, offset = [], [], [], 0
     tiles: dict = {}
     for part in parts:
