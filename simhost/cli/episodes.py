@@ -19,12 +19,12 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from simhost.task.datasets import DATA_DIR, DATASET_SEED, EPISODES_PER_ROBOT, STANDARD_SETS, dataset_path
+from simhost.task.datasets import DATA_DIR, DATASET_SEED, EPISODES_PER_ROBOT, STANDARD_SETS, dataset_path, \
+    standard_scenes
 from simhost.task.episodes import (EpisodeSamplingError, RandomPairSettings, SamplerSettings, build_validation_set,
                                    write_dataset)
 from simhost.world.engine import robot_grid
 from simhost.world.scene_ids import is_scene_file, load_scene
-from simhost.world.scenes import validation_scene, validation_scene_seeds
 
 DEFAULT_OUT = Path("results/episodes")  # never the package's own simhost/data without asking
 
@@ -110,12 +110,12 @@ def run(args: argparse.Namespace) -> int:
     log = logging.getLogger("simhost.task.episodes")
     if args.scenes:
         return _own_dataset(args, log)
-    scenes = [validation_scene(scene_id) for scene_id in validation_scene_seeds()]
     out = args.out if args.out is not None else DEFAULT_OUT
     out.mkdir(parents=True, exist_ok=True)
     wanted = [name for name, (robot, _) in STANDARD_SETS.items() if args.robot in ("both", robot)]
     for name in wanted:
         robot, settings = STANDARD_SETS[name]
+        scenes = standard_scenes(name)
         log.info("sampling %d %s-robot episodes over %d scenes (%s)", args.n or EPISODES_PER_ROBOT, robot,
                  len(scenes), type(settings).__name__)
         episodes = build_validation_set(scenes, robot, n_total=args.n or EPISODES_PER_ROBOT,  # type: ignore[arg-type]

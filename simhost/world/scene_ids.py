@@ -4,9 +4,12 @@
 scene_id                 the scene
 =======================  ===================================================================
 ``val_00`` … ``val_14``  the validation split (`scenes.validation_scene`)
+``house_00`` …           the house split, 15 open-plan homes (`scenes.house_scene`)
+``house_14``
 ``obstacle_between``…    a designed scene (`scenes.designed_scene`)
 ``gen_<kind>_<seed>``    a generated scene, no file needed: kind ``rooms`` | ``corridor`` |
-                         ``open`` | ``mixed``, seed a whole number ≥ 0 (e.g. ``gen_rooms_7``)
+                         ``open`` | ``mixed`` | ``house``, seed a whole number ≥ 0 (e.g.
+                         ``gen_rooms_7``, ``gen_house_3``)
 ``<path>.json``          a scene file (`scenes.scene_from_json`; its own `mesh_path` may point at
                          a URDF or OBJ)
 ``<path>.urdf|.obj``…    a whole environment as one mesh (also .ply, .glb, .gltf with the
@@ -24,12 +27,12 @@ import re
 from pathlib import Path
 
 from simhost.world.scene_model import Scene, Texture
-from simhost.world.scenes import designed_scene, generate_scene, scene_from_json, validation_scene, \
-    validation_scene_seeds
+from simhost.world.scenes import designed_scene, generate_scene, house_scene, house_scene_seeds, scene_from_json, \
+    validation_scene, validation_scene_seeds
 
 SCENE_FILE_SUFFIXES = (".json", ".urdf", ".obj", ".ply", ".glb", ".gltf")  # meshes: mesh_files.py
-GENERATED_KINDS = ("rooms", "corridor", "open", "mixed")
-_GENERATED = re.compile(r"^gen_(rooms|corridor|open|mixed)_(\d+)$")
+GENERATED_KINDS = ("rooms", "corridor", "open", "mixed", "house")
+_GENERATED = re.compile(rf"^gen_({'|'.join(GENERATED_KINDS)})_(\d+)$")
 _DESIGNED = ("empty_room", "one_wall", "obstacle_between")
 
 
@@ -57,6 +60,8 @@ def load_scene(scene_id: str, base_dir: str | Path | None = None) -> Scene:
     """The scene `scene_id` names (module table); ValueError saying what is accepted."""
     if scene_id in validation_scene_seeds():
         return validation_scene(scene_id)
+    if scene_id in house_scene_seeds():
+        return house_scene(scene_id)
     if scene_id in _DESIGNED:
         return designed_scene(scene_id)  # type: ignore[arg-type]
     match = _GENERATED.match(scene_id)
@@ -74,5 +79,5 @@ def load_scene(scene_id: str, base_dir: str | Path | None = None) -> Scene:
                      floor_texture=Texture("solid", ((128, 128, 128),)), mesh_path=str(path))
     raise ValueError(
         f"scene_id {scene_id!r}: expected a validation scene ({', '.join(list(validation_scene_seeds())[:2])} … "
-        f"val_14), a designed scene ({', '.join(_DESIGNED)}), a generated one (gen_<kind>_<seed>, kind one of "
+        f"val_14), a house scene (house_00 … house_14), a designed scene ({', '.join(_DESIGNED)}), a generated one (gen_<kind>_<seed>, kind one of "
         f"{', '.join(GENERATED_KINDS)}), or a scene file ({', '.join(SCENE_FILE_SUFFIXES)})")

@@ -4,7 +4,10 @@
 2-5 rooms (binary space partition, or rooms either side of a corridor), puts a doorway
 (0.9-1.4 m wide, so both robots pass) in every cutting wall, and furnishes the rooms with
 boxes, cylinders, L-shaped counters, tables on four legs (the small velocity robot, ~0.1 m
-tall, drives under them; the 1.5 m discrete robot cannot) and movable chairs. Every surface
+tall, drives under them; the 1.5 m discrete robot cannot) and movable chairs. The "house" kind
+is an open-plan home like the paper's iGibson scenes: 10-16 m a side, 3-5 large rooms joined
+by 1.5-3 m openings, the furniture along the walls, and chairs (3-7 kg) and cardboard boxes
+(1-5 kg) on the floor that the velocity robot pushes. Every surface
 gets a procedural texture (`textures.py`). Afterwards free space is checked for both robots
 (footprints rasterised, inflated by the robot radius, one connected component) and
 furniture is dropped, last placed first, until it is.
@@ -30,7 +33,7 @@ import numpy as np
 from simhost.world.scene_model import Box, Cylinder, Scene, Solid, Texture
 from simhost.world.textures import sample_texture
 
-SceneKind = Literal["rooms", "corridor", "open", "mixed"]
+SceneKind = Literal["rooms", "corridor", "open", "mixed", "house"]
 DesignedName = Literal["empty_room", "one_wall", "obstacle_between"]
 
 _EPS = 1e-6
@@ -56,6 +59,18 @@ class SceneSettings:
     check_resolution: float = 0.05  # [m] grid cell for the navigability check
     robots: tuple[tuple[float, float], ...] = ((0.1, 1.5), (0.08385, 0.11))  # [m] (radius, height)
     min_pocket_area: float = 0.25  # [m²] free pockets smaller than this are ignored by the check
+    # the "house" kind (open plan, like the paper's iGibson homes): calibrated with A1, docs/house-set.md
+    house_side: tuple[float, float] = (9.0, 11.0)  # [m] floor side length (500 frames reach ~10.5 m)
+    house_rooms: tuple[int, int] = (3, 4)  # living room, kitchen, bedrooms: inclusive
+    house_min_room_side: float = 3.5  # [m]
+    house_opening_width: tuple[float, float] = (2.0, 3.0)  # [m] wide openings, not doors
+    house_opening_spacing: float = 2.5  # [m] an inner wall of length L has up to L // this openings (≥ 1)
+    house_open_wall: float = 0.8  # probability that an inner wall is left out (two rooms as one open space)
+    house_furniture_density: float = 0.1  # [pieces / m²] fixed furniture, all along the walls
+    house_movable_density: float = 0.05  # [objects / m²] chairs and boxes, anywhere on the floor
+    house_max_movables_per_room: int = 5
+    chair_mass: tuple[float, float] = (3.0, 7.0)  # [kg] a wooden or plastic chair
+    carton_mass: tuple[float, float] = (1.0, 5.0)  # [kg] a packed cardboard box
 
 
 # ---------------------------------------------------------------- layout (plain geometry)
@@ -134,7 +149,7 @@ def _add_door(rng: np.random.Generator, wall: _WallLine, lo: float, hi: float, w
     w = min(float(rng.uniform(*width)), span)
     if w < 0.8:
         return
-    start = round(float(rng.uniform(lo + 0.3, hi - 0.3 - w)), 2)
+    start = round(float(rng.uniform(lo + 0.3, max(lo + 0.3, hi - 0.3 - w))), 2)  # max: rounding when w = span
     wall.doors.append((start, round(start + w, 2)))
 
 
@@ -222,6 +237,44 @@ def _layout_corridor(rng: np.random.Generator, b: _Rect, s: SceneSettings) -> _L
         rlo, rhi = (room.x0, room.x1) if along == "x" else (room.y0, room.y1)
         _add_door(rng, wall, rlo, rhi, s.door_width)
     layout.rooms = rooms_a + [corridor] + rooms_b
+    return layout
+
+
+def _junctions(wall: _WallLine, walls: list[_WallLine]) -> list[float]:
+    """Where other walls end on `wall` (T-junctions), along its run."""
+    return [o.coord for o in walls if o is not wall and o.axis != wall.axis
+            and any(abs(end - wall.coord) < _EPS for end in (o.lo, o.hi)) and wall.lo - _EPS <= o.coord <= wall.hi + _EPS]
+
+
+def _layout_house(rng: np.random.Generator, b: _Rect, s: SceneSettings) -> _Layout:
+    """Large rooms by binary partition, each cut with a wide opening (`house_opening_width`), and more
+    on long walls (one per `house_opening_spacing` of wall, 0.5 m of wall at least between them); some
+    cuts are left without a wall (`house_open_wall`: open plan, e.g. living room and kitchen), but a
+    house keeps one wall inside."""
+    layout = _Layout(b, [], _outer_walls(b))
+    target = int(rng.integers(s.house_rooms[0], s.house_rooms[1] + 1))
+    cuts = replace(s, min_room_side=s.house_min_room_side)
+    layout.rooms = _bsp_rooms(rng, layout, [b], target, cuts, s.house_opening_width)
+    inner = [w for w in layout.walls if not w.outer]
+    kept = [w for w in inner if rng.random() >= s.house_open_wall]
+    shortest = sorted(inner, key=lambda w: w.hi - w.lo)[:1]  # a house keeps a wall inside: a bedroom's
+    layout.walls = [w for w in layout.walls if w.outer] + (kept or shortest)
+    margin = s.wall_thickness / 2 + 0.15
+    for wall in layout.walls:
+        if wall.outer or not wall.doors:
+            continue
+        for _ in range(int((wall.hi - wall.lo) // s.house_opening_spacing) - 1):
+            ends = sorted([wall.lo, wall.hi] + [x for d in wall.doors for x in d])
+            gaps = [(a + (0.2 if a > wall.lo else 0.0), b - (0.2 if b < wall.hi else 0.0))
+                    for a, b in zip(ends[::2], ends[1::2])]  # the solid runs, 0.5 m kept beside openings
+            lo, hi = max(gaps, key=lambda g: g[1] - g[0])
+            trial = _WallLine(wall.axis, wall.coord, wall.lo, wall.hi)
+            _add_door(rng, trial, lo, hi, s.house_opening_width)
+            if (trial.doors and trial.doors[0][1] - trial.doors[0][0] >= s.house_opening_width[0] - 0.01
+                    and not any(trial.doors[0][0] - margin <= j <= trial.doors[0][1] + margin
+                                for j in _junctions(wall, layout.walls))):
+                wall.doors.append(trial.doors[0])
+                wall.doors.sort()
     return layout
 
 
@@ -440,6 +493,92 @@ def _shifted(sol: Solid, dx: float, dy: float) -> Solid:
     return replace(sol, center=_r3((cx + dx, cy + dy, cz)))
 
 
+_HOUSE_FURNITURE = ("box", "table", "lshape", "cylinder")  # sofas, beds, cabinets; desks; counters; pots
+_HOUSE_WEIGHTS = np.array([0.5, 0.25, 0.15, 0.1])
+_LSHAPE_CORNER = {0: (0, 2), 1: (1, 2), 2: (1, 3), 3: (0, 3)}  # yaw / (π/2) → the room corner its bend sits in
+
+
+def _flush(aabb: _Rect, inner: _Rect, side: int) -> tuple[float, float]:
+    """The shift that puts `aabb` flush with side 0 (west), 1 (east), 2 (south) or 3 (north) of `inner`."""
+    return [(inner.x0 - aabb.x0, 0.0), (inner.x1 - aabb.x1, 0.0), (0.0, inner.y0 - aabb.y0), (0.0, inner.y1 - aabb.y1)][side]
+
+
+def _backed(walls: list[_WallLine], room: _Rect, side: int, aabb: _Rect) -> bool:
+    """Whether a solid wall stands behind `aabb` along `side` of `room` (not an opening, not an open cut)."""
+    axis, coord = [("y", room.x0), ("y", room.x1), ("x", room.y0), ("x", room.y1)][side]
+    a, b = (aabb.y0, aabb.y1) if axis == "y" else (aabb.x0, aabb.x1)
+    for w in walls:
+        if w.axis == axis and abs(w.coord - coord) < _EPS and w.lo - _EPS <= a and b <= w.hi + _EPS:
+            return not any(lo < b and a < hi for lo, hi in w.doors)
+    return False
+
+
+def _furnish_house_room(rng: np.random.Generator, room: _Rect, walls: list[_WallLine], keepouts: list[_Rect],
+                        placed: list[_Piece], s: SceneSettings, counter: list[int]) -> list[_Piece]:
+    """Fixed furniture along the walls, off the walking lines: sofas, beds, cabinets and desks flush
+    with one wall, their long side along it; counters and pots in a corner; never against an open cut."""
+    t2 = s.wall_thickness / 2
+    inner = _Rect(room.x0 + t2, room.y0 + t2, room.x1 - t2, room.y1 - t2)
+    n = min(int(rng.poisson(s.house_furniture_density * room.w * room.h)), s.max_furniture_per_room)
+    out: list[_Piece] = []
+    for _ in range(n):
+        kind = _HOUSE_FURNITURE[int(rng.choice(len(_HOUSE_FURNITURE), p=_HOUSE_WEIGHTS))]
+        for _attempt in range(12):
+            quarter = int(rng.integers(0, 4))
+            x, y = float(rng.uniform(inner.x0, inner.x1)), float(rng.uniform(inner.y0, inner.y1))
+            if kind == "lshape":
+                sides = _LSHAPE_CORNER[quarter]
+            elif kind == "cylinder":
+                sides = (int(rng.integers(0, 2)), int(rng.integers(2, 4)))
+            else:  # quarter 0, 2: long side along x, against the south or north wall; 1, 3: along y
+                pair = (2, 3) if quarter % 2 == 0 else (0, 1)
+                sides = (pair[int(rng.integers(0, 2))],)
+            solids = _make_piece(rng, kind, x, y, float(quarter * np.pi / 2 if quarter < 3 else -np.pi / 2), counter[0])
+            for side in sides:
+                solids = tuple(_shifted(sol, *_flush(_aabb_of(solids), inner, side)) for sol in solids)
+            aabb = _aabb_of(solids)
+            if all(_backed(walls, room, side, aabb) for side in sides) and _fits(aabb, inner, placed + out, keepouts, s):
+                out.append(_Piece(solids, aabb))
+                counter[0] += 1
+                break
+    return out
+
+
+def _make_movable(rng: np.random.Generator, kind: str, x: float, y: float, yaw: float, n: int,
+                  s: SceneSettings) -> Solid:
+    """A light object the velocity robot can push: a chair (a seat-sized block, `chair_mass`) or a
+    cardboard box (`carton_mass`)."""
+    tex = sample_texture(rng, "furniture")
+    if kind == "chair":
+        h, hz = rng.uniform(0.2, 0.25), rng.uniform(0.22, 0.45)
+        mass = round(float(rng.uniform(*s.chair_mass)), 2)
+        return Box(_r3((x, y, hz)), _r3((h, h, hz)), round(yaw, 4), tex, movable=True, mass=mass, name=f"chair_{n}")
+    hx, hy, hz = rng.uniform(0.15, 0.3), rng.uniform(0.15, 0.3), rng.uniform(0.12, 0.3)
+    mass = round(float(rng.uniform(*s.carton_mass)), 2)
+    return Box(_r3((x, y, hz)), _r3((hx, hy, hz)), round(yaw, 4), tex, movable=True, mass=mass, name=f"carton_{n}")
+
+
+def _place_movables(rng: np.random.Generator, room: _Rect, keepouts: list[_Rect], placed: list[_Piece],
+                    s: SceneSettings, counter: list[int]) -> list[_Piece]:
+    """Chairs and cardboard boxes anywhere on the room's floor (0.3 m apart, out of the openings)."""
+    t2 = s.wall_thickness / 2
+    inner = _Rect(room.x0 + t2, room.y0 + t2, room.x1 - t2, room.y1 - t2)
+    near = replace(s, clearance=0.3)
+    n = min(int(rng.poisson(s.house_movable_density * room.w * room.h)), s.house_max_movables_per_room)
+    out: list[_Piece] = []
+    for _ in range(n):
+        kind = "chair" if rng.random() < 0.6 else "carton"
+        for _attempt in range(12):
+            x, y = float(rng.uniform(inner.x0, inner.x1)), float(rng.uniform(inner.y0, inner.y1))
+            solids = (_make_movable(rng, kind, x, y, float(rng.uniform(-np.pi, np.pi)), counter[0], s),)
+            aabb = _aabb_of(solids)
+            if _fits(aabb, inner, placed + out, keepouts, near):
+                out.append(_Piece(solids, aabb))
+                counter[0] += 1
+                break
+    return out
+
+
 # ---------------------------------------------------------------- navigability check
 
 
@@ -495,12 +634,15 @@ def generate_scene(seed: int, kind: SceneKind = "mixed", settings: SceneSettings
 
     kind: "rooms" (2-5 rooms by binary partition), "corridor" (rooms either side of a
     corridor), "open" (two large rooms joined by a 2-3 m opening), "mixed" (one of these,
-    chosen by the seed).
+    chosen by the seed), "house" (an open-plan home, 10-16 m a side: 3-5 large rooms joined by
+    1.5-3 m openings, furniture along the walls, chairs and boxes to push; `_generate_house`).
     """
-    if kind not in ("rooms", "corridor", "open", "mixed"):
-        raise ValueError(f"kind: expected 'rooms', 'corridor', 'open' or 'mixed', got {kind!r}")
+    if kind not in ("rooms", "corridor", "open", "mixed", "house"):
+        raise ValueError(f"kind: expected 'rooms', 'corridor', 'open', 'mixed' or 'house', got {kind!r}")
     rng = np.random.default_rng(seed)
-    if kind == "mixed":
+    if kind == "house":
+        return _generate_house(rng, seed, settings, scene_id)
+    if kind == "mixed":  # the kinds before "house" only, so that mixed scenes never change
         kind = ("rooms", "corridor", "open")[int(rng.integers(0, 3))]
     w = round(float(rng.uniform(*settings.side)), 1)
     h = round(float(rng.uniform(*settings.side)), 1)
@@ -518,7 +660,13 @@ def generate_scene(seed: int, kind: SceneKind = "mixed", settings: SceneSettings
     furn_settings = replace(settings, furniture_density=density)
     for room in layout.rooms:
         pieces += _furnish_room(rng, room, keepouts, pieces, furn_settings, counter)
-    # drop furniture, last placed first, until both robots can reach all free space
+    return _finished_scene(rng, seed, kind, settings, scene_id, layout, walls, pieces)
+
+
+def _finished_scene(rng: np.random.Generator, seed: int, kind: str, settings: SceneSettings, scene_id: str | None,
+                    layout: _Layout, walls: list[Box], pieces: list[_Piece], **metadata: Any) -> Scene:
+    """Drop furniture, last placed first, until both robots can reach all free space; the Scene."""
+    b = layout.bounds
     while pieces and not _navigable(tuple(walls) + tuple(x for p in pieces for x in p.solids), b, settings):
         pieces.pop()
     return Scene(
@@ -529,12 +677,37 @@ def generate_scene(seed: int, kind: SceneKind = "mixed", settings: SceneSettings
         wall_height=settings.wall_height,
         walls=tuple(walls),
         obstacles=tuple(x for p in pieces for x in p.solids),
-        metadata={"kind": kind, "rooms": [[r.x0, r.y0, r.x1, r.y1] for r in layout.rooms]},
+        metadata={"kind": kind, "rooms": [[r.x0, r.y0, r.x1, r.y1] for r in layout.rooms], **metadata},
     )
+
+
+def _generate_house(rng: np.random.Generator, seed: int, s: SceneSettings, scene_id: str | None) -> Scene:
+    """The "house" kind: an open-plan home of `house_side` with 3-5 large rooms joined by wide
+    openings, fixed furniture along the walls and light chairs and boxes to push. metadata
+    "openings": every opening as [x0, y0, x1, y1] (its centre line)."""
+    w = round(float(rng.uniform(*s.house_side)), 1)
+    h = round(float(rng.uniform(*s.house_side)), 1)
+    b = _Rect(round(-w / 2, 2), round(-h / 2, 2), round(w / 2, 2), round(h / 2, 2))
+    layout = _layout_house(rng, b, s)
+    room_tex = [sample_texture(rng, "wall") for _ in layout.rooms]
+    walls = _walls_to_boxes(layout, room_tex, s)
+    keepouts = _door_keepouts(layout, s)
+    pieces: list[_Piece] = []
+    counter = [0]
+    for room in layout.rooms:
+        pieces += _furnish_house_room(rng, room, layout.walls, keepouts, pieces, s, counter)
+    for room in layout.rooms:
+        pieces += _place_movables(rng, room, keepouts, pieces, s, counter)
+    openings = [[lo, w.coord, hi, w.coord] if w.axis == "x" else [w.coord, lo, w.coord, hi]
+                for w in layout.walls for lo, hi in w.doors]
+    return _finished_scene(rng, seed, "house", s, scene_id, layout, walls, pieces, openings=openings)
 
 
 _VALIDATION_SEEDS = (
     1001, 1002, 1003, 1004, 1005, 1006, 1007, 1008, 1009, 1010, 1011, 1012, 1013, 1014, 1015,
+)
+_HOUSE_SEEDS = (
+    2001, 2002, 2003, 2004, 2005, 2006, 2007, 2008, 2009, 2010, 2011, 2012, 2013, 2014, 2015,
 )
 _VALIDATION_KINDS: tuple[SceneKind, ...] = ("rooms", "corridor", "open")
 
@@ -554,6 +727,21 @@ def validation_scene_seeds() -> dict[str, tuple[int, SceneKind]]:
 def validation_scene(scene_id: str) -> Scene:
     """One scene of the validation split by its id, e.g. "val_03"."""
     split = validation_scene_seeds()
+    if scene_id not in split:
+        raise ValueError(f"scene_id: expected one of {list(split)}, got {scene_id!r}")
+    seed, kind = split[scene_id]
+    return generate_scene(seed, kind, scene_id=scene_id)
+
+
+def house_scene_seeds() -> dict[str, tuple[int, SceneKind]]:
+    """The house split: scene_id ("house_00".."house_14") → (seed, "house"): 15 open-plan homes,
+    like the 15 iGibson homes of the paper's velocity table. Stable: never reorder, only append."""
+    return {f"house_{i:02d}": (seed, "house") for i, seed in enumerate(_HOUSE_SEEDS)}
+
+
+def house_scene(scene_id: str) -> Scene:
+    """One scene of the house split by its id, e.g. "house_03"."""
+    split = house_scene_seeds()
     if scene_id not in split:
         raise ValueError(f"scene_id: expected one of {list(split)}, got {scene_id!r}")
     seed, kind = split[scene_id]
