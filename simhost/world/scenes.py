@@ -458,10 +458,15 @@ def _fits(aabb: _Rect, inner: _Rect, placed: list[_Piece], keepouts: list[_Rect]
     return not any(_overlaps(aabb, p.aabb, s.clearance) for p in placed)
 
 
+def _inner(room: _Rect, s: SceneSettings) -> _Rect:
+    """The room's floor inside its walls' faces."""
+    t2 = s.wall_thickness / 2
+    return _Rect(room.x0 + t2, room.y0 + t2, room.x1 - t2, room.y1 - t2)
+
+
 def _furnish_room(rng: np.random.Generator, room: _Rect, keepouts: list[_Rect], placed: list[_Piece],
                   s: SceneSettings, counter: list[int]) -> list[_Piece]:
-    t2 = s.wall_thickness / 2
-    inner = _Rect(room.x0 + t2, room.y0 + t2, room.x1 - t2, room.y1 - t2)
+    inner = _inner(room, s)
     n = min(int(rng.poisson(s.furniture_density * room.w * room.h)), s.max_furniture_per_room)
     out: list[_Piece] = []
     for _ in range(n):
@@ -517,8 +522,7 @@ def _furnish_house_room(rng: np.random.Generator, room: _Rect, walls: list[_Wall
                         placed: list[_Piece], s: SceneSettings, counter: list[int]) -> list[_Piece]:
     """Fixed furniture along the walls, off the walking lines: sofas, beds, cabinets and desks flush
     with one wall, their long side along it; counters and pots in a corner; never against an open cut."""
-    t2 = s.wall_thickness / 2
-    inner = _Rect(room.x0 + t2, room.y0 + t2, room.x1 - t2, room.y1 - t2)
+    inner = _inner(room, s)
     n = min(int(rng.poisson(s.house_furniture_density * room.w * room.h)), s.max_furniture_per_room)
     out: list[_Piece] = []
     for _ in range(n):
@@ -561,8 +565,7 @@ def _make_movable(rng: np.random.Generator, kind: str, x: float, y: float, yaw: 
 def _place_movables(rng: np.random.Generator, room: _Rect, keepouts: list[_Rect], placed: list[_Piece],
                     s: SceneSettings, counter: list[int]) -> list[_Piece]:
     """Chairs and cardboard boxes anywhere on the room's floor (0.3 m apart, out of the openings)."""
-    t2 = s.wall_thickness / 2
-    inner = _Rect(room.x0 + t2, room.y0 + t2, room.x1 - t2, room.y1 - t2)
+    inner = _inner(room, s)
     near = replace(s, clearance=0.3)
     n = min(int(rng.poisson(s.house_movable_density * room.w * room.h)), s.house_max_movables_per_room)
     out: list[_Piece] = []
