@@ -38,7 +38,7 @@ from tests.reliability.helpers import GOAL, ROOT, robot, spec
 
 
 def file_checksum(path: Path) -> str:
-    agent = Agent(AgentSettings())
+    agent = Agent(AgentSettings(profile="paper"))  # the settings body_process.start_episode runs
     agent.start_episode(GOAL, 0.2, "discrete")
     agent.load_memory(path)
     return agent.memory_checksum()
