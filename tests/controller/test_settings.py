@@ -41,6 +41,23 @@ def test_every_rule_is_its_own_setting_and_overrides_are_named():
         AgentSettings().rule("tau_d")
 
 
+def test_published_is_the_authors_code_on_each_robot_and_mbcx_differs_only_where_measured():
+    from controller import profiles
+
+    def rules(profile: str, motor: str) -> dict:
+        return {r: profiles.profile_value(profile, motor, r) for r in profiles.RULES}
+
+    # rule 9 (their Habitat code: uint8), V8 (their iGibson code: signed float), V3 (steering error)
+    assert rules("published", "discrete")["pn_mapping"] == "published"
+    assert rules("published", "velocity")["pn_mapping"] == "signed"
+    assert rules("published", "velocity")["escape_end_side"] == "steering_error"
+    # the project's profile: the squared mapping on the discrete robot, where it was measured; nothing else
+    for motor, differs in (("discrete", {"pn_mapping": "squared"}), ("velocity", {})):
+        mine, theirs = rules("mbcx", motor), rules("published", motor)
+        assert {r: v for r, v in mine.items() if theirs[r] != v} == differs
+    assert [profiles.base_profile(p) for p in profiles.PROFILES] == ["published", "paper", "published"]
+
+
 def test_mapping_round_trip():
     s = AgentSettings(variant="A2", phi_lowpass=0.95, tau_d=2, seed=7, keep_best_checkpoint=True)
     assert AgentSettings.from_mapping(s.to_mapping()) == s
