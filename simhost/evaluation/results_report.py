@@ -125,6 +125,8 @@ def bench_section(bench: Path, figures: Path, docs: Path, paper: dict | None, pr
                    f" (scenes: {len({line['scene'] for line in lines})}).", ""]
             if not quick:  # a reduced run's frames say nothing about 20 × 500
                 estimate = _full_set_estimate(lines, read_sessions(bench), EPISODES_PER_ROBOT)
+    else:
+        md += _file_subset(dataset, episodes, lines)
     if quick:
         md += [f"**A reduced run** ({settings['trials']} trials of at most {settings['frames']} frames, not the"
                " paper's 20 × 500): the figures show the machinery works, not what the model does.", ""]
@@ -165,6 +167,20 @@ def bench_section(bench: Path, figures: Path, docs: Path, paper: dict | None, pr
                f" else the first), every trial of the full run.", "",
                f"![Fig. 4-like, {robot}]({_rel(figures / name, docs)})", ""]
     return md
+
+
+def _file_subset(dataset: str, episodes: list, lines: list[dict]) -> list[str]:
+    """The "A subset" line of a run over part of an episode file (e.g. `bench --per-scene 2`)."""
+    from simhost.transport.launch import ROOT
+
+    path = Path(dataset) if Path(dataset).is_absolute() else ROOT / dataset
+    if not path.exists():
+        return []
+    total = len(json.loads(path.read_text()).get("episodes", []))
+    if len(episodes) >= total:
+        return []
+    return [f"**A subset**: {len(episodes)} of the {total} episodes of `{Path(dataset).name}`"
+            f" (scenes: {len({line['scene'] for line in lines})}).", ""]
 
 
 def _project_relative(path: str) -> str:
