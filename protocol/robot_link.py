@@ -38,6 +38,9 @@ from protocol.transport import PeerPresence, ZenohSettings, declare_alive, open_
 Tap = Callable[[str, bytes, str, int], None]
 
 
+CONTROL_RETRY_S = 0.05  # [s] between control queries that no queryable matched
+
+
 class LinkError(RuntimeError):
     """The controller did not answer as the protocol requires; the message says who and what."""
 
@@ -73,6 +76,7 @@ class RobotLinkStats:
     commands_received: int = 0
     commands_stale: int = 0  # seq older than one already received
     commands_rejected: int = 0  # malformed, dropped
+    control_retries: int = 0  # control queries asked again because no queryable had matched yet
 
 
 class RobotLink:
@@ -217,16 +221,28 @@ class RobotLink:
         `check_ok=False` a refusing Ack is returned instead of raising)."""
         payload = encode(request)
         self._tap(self.keys.control, payload, "out", time.perf_counter_ns())
-        replies = self.session.get(self.keys.control, payload=payload, timeout=self.settings.control_timeout_s)
-        for reply in replies:
-            if reply.ok is None:
-                raise LinkError(f"robot {self.settings.robot}: control call refused: {reply.err.payload.to_bytes()!r}")
-            answer = reply.ok.payload.to_bytes()
-            self._tap(self.keys.control, answer, "in", time.perf_counter_ns())
-            ack = decode(answer, Ack)
-            if check_ok and not ack.ok:
-                raise LinkError(f"robot {self.settings.robot}: {ack.request} refused: {ack.error}")
-            return ack
+        deadline = time.monotonic() + self.settings.control_timeout_s
+        while True:
+            remaining = deadline - time.monotonic()
+            replies = self.session.get(self.keys.control, payload=payload, timeout=max(remaining, 0.001))
+            for reply in replies:
+                if reply.ok is None:  # the controller got it and failed, or Zenoh's timeout: never resent
+                    raise LinkError(f"robot {self.settings.robot}: control call refused:"
+                                    f" {reply.err.payload.to_bytes()!r}")
+                answer = reply.ok.payload.to_bytes()
+                self._tap(self.keys.control, answer, "in", time.perf_counter_ns())
+                ack = decode(answer, Ack)
+                if check_ok and not ack.ok:
+                    raise LinkError(f"robot {self.settings.robot}: {ack.request} refused: {ack.error}")
+                return ack
+            # No reply at all: no controller's queryable matched, so nothing was delivered. Just after
+            # its liveliness token is seen its queryable may not have reached us yet: ask again.
+            if time.monotonic() + CONTROL_RETRY_S >= deadline:
+                break
+            self.stats.control_retries += 1
+            self.log.debug("no queryable on %s answered %s yet: asking again", self.keys.control,
+                           type(request).__name__)
+            time.sleep(CONTROL_RETRY_S)
         raise LinkError(f"robot {self.settings.robot}: no reply to {type(request).__name__} on {self.keys.control}"
                         f" within {self.settings.control_timeout_s:.0f} s")
 
