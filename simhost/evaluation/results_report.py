@@ -130,7 +130,7 @@ def bench_section(bench: Path, figures: Path, docs: Path, paper: dict | None, pr
     if quick:
         md += [f"**A reduced run** ({settings['trials']} trials of at most {settings['frames']} frames, not the"
                " paper's 20 × 500): the figures show the machinery works, not what the model does.", ""]
-    md += [f"- Dataset: {dataset}; episodes finished: {counts}.",
+    md += [f"- Dataset: {dataset}; episodes finished: {counts}. Camera: {_camera(settings)}.",
            f"- Trials: A1 and A2 one each; full model up to {settings['trials']}, consolidating as its profile"
            f" says (the paper: selective, eq. 6; the published discrete code: weight snapshots, rule 10),"
            f" ended when learning finished; OL {settings['trials']} (unconditional consolidation). Where the"
@@ -210,6 +210,12 @@ def _profiles_in_words(by_robot: dict[str, dict]) -> str:
     return "; ".join(f"{robot}: {phrase}" for robot, phrase in phrases.items())
 
 
+def _camera(settings: dict) -> str:
+    """The renderer a run's frames came from (a run.json from before the GL camera: TinyRenderer)."""
+    return {"gl": "the GL camera (`gl`)", "tiny": "pybullet's TinyRenderer (`tiny`)"}.get(
+        settings.get("renderer", "tiny"), f"`{settings.get('renderer')}`")
+
+
 def _note(settings: dict) -> list[str]:
     """The run.json's `note` (how a result directory relates to the code of now), as a quote."""
     return [f"> {settings['note']}", ""] if settings.get("note") else []
@@ -236,7 +242,7 @@ def sweep_section(sweep: Path, figures: Path, docs: Path, prefix: str = "") -> l
            "the paper text's σ_ω × b_ω product on the angular channel")
     md += [f"- Episode `{settings['episode']}` ({settings.get('dataset', 'velocity')} set), {why}; full model"
            f" (consolidating as its profile says) and A2, {settings['trials']} trials each per cell, never"
-           f" ended early; motor-noise seed {settings['seed']} + trial − 1.",
+           f" ended early; motor-noise seed {settings['seed']} + trial − 1. Camera: {_camera(settings)}.",
            f"- Cells: {how}. Biases b_ω in our sign (positive turns counter-clockwise); the paper's labels"
            f" are −b_ω (docs/model.md V10).",
            f"- Time taken: {_time_taken(read_sessions(sweep))}.", ""]

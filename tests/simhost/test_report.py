@@ -31,18 +31,25 @@ def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
     conformance = data / "conformance"
     done = subprocess.run(
         [sys.executable, "-m", "simhost", "--log-level", "WARNING", "report",
+         "--bench", str(data / "bench_velocity_house"), "--bench", str(data / "bench_velocity_random_published"),
          "--bench", str(data / "bench"), "--bench", str(data / "bench_velocity_random"),
+         "--sweep", str(data / "sweep_a2solved_published"), "--sweep", str(data / "sweep_house"),
          "--sweep", str(data / "sweep"), "--sweep", str(data / "sweep_a2solved"),
-         "--conformance", str(conformance / "mbcx_seeds012"), str(conformance / "mbcx_seeds345"),
          "--conformance", str(conformance / "published_seeds012"), str(conformance / "published_seeds345"),
+         "--conformance", str(conformance / "mbcx_seeds012"), str(conformance / "mbcx_seeds345"),
+         "--conformance", str(data / "conformance_velocity" / "published_seeds01"),
          "--findings", str(root / "docs" / "findings.md"), "--out", str(out)],
-        cwd=root, capture_output=True, text=True, timeout=120)
+        cwd=root, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     report = out.read_text()
     for text in ("discrete robot: 105 episodes", "velocity robot: 105 episodes", "published profile",
                  "episode `rnd_val_10-005`", "episode `rnd_val_05-005`", "sweep_a2solved_fig5_sweep.png",
-                 "episodes `val_velocity_random.json`", "## What we found", "bench_velocity_random_fig3_variants.png",
-                 "## The full model against the authors' own agents", "full, mean (min–max) of 6 seeds"):
+                 "episode `rnd_house_04-001`",
+                 "episodes `val_velocity_random.json`", "episodes `val_velocity_house.json`",
+                 "**A subset**: 30 of the 105 episodes of `val_velocity_random.json`", "## What we found",
+                 "bench_velocity_random_fig3_variants.png", "## The full model against the authors' own agents",
+                 "full, mean (min–max) of 6 seeds", "The velocity full model by trial", "mbcx profile",
+                 "`pn_mapping` = `\"squared\"`"):
         assert text in report, text
     # Our figures are the committed report's. Compare variant, SR, SPL and collisions of every
     # table row (the paper's columns come from simhost/data/paper_results.json).
@@ -52,5 +59,5 @@ def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
         return [[cell.strip() for cell in row] for row in rows]
 
     committed = our_columns((root / "docs" / "results.md").read_text())
-    assert len(committed) == 3 * 6  # three robot tables (two benches)
+    assert len(committed) == 5 * 6  # five robot tables (four benches)
     assert our_columns(report) == committed
