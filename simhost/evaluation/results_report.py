@@ -266,7 +266,8 @@ def conformance_section(groups: list[list[Path]]) -> list[str]:
           " robot (`--robot velocity`), their iGibson full model's 5 trials on 30 random-pair episodes, by trial.", ""]
     for dirs in groups:
         runs = read_runs(dirs)
-        text = tables(runs)[1].replace("### ", "#### ").replace("## ", "### ")
+        text = "\n".join("#" + line if line.startswith("#") else line  # one level below this section
+                          for line in tables(runs)[1].splitlines()) + "\n"
         md += [text, *(f"> {note}\n" for note in runs.notes), f"From {', '.join(f'`{d}`' for d in dirs)}.", ""]
     return md
 
