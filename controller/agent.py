@@ -251,10 +251,7 @@ class Agent:
         dan, ended = self._escape_events(t, obs, theta_goal) if self._uses_escape else ([0, 0], None)
         learned = (0, 0)
         if self._depress_first:  # the previous frame's view (not yet pushed) and φ
-            if ended is not None:
-                self._fire_end_side(dan, ended, theta_goal, sigma, self._phi)
-            if self._uses_mb and (dan[LEFT] or dan[RIGHT]):
-                learned = self._learn(dan, self._tau_d - 1)
+            learned = self._learn_events(dan, ended, theta_goal, sigma, self._phi, self._tau_d - 1)
 
         z_l = z_r = 1.0
         phi = 0.0
@@ -265,11 +262,8 @@ class Agent:
                 phi_new *= cx.goal_behind_sign(theta_goal, sigma)
             phi = cx.lowpass(self._phi, phi_new, self._beta) if self._beta > 0.0 else phi_new
             self._phi = phi
-        if not self._depress_first:
-            if ended is not None:  # V3: this frame's steering error, this frame's φ
-                self._fire_end_side(dan, ended, theta_goal, sigma, phi)
-            if self._uses_mb and (dan[LEFT] or dan[RIGHT]):
-                learned = self._learn(dan, self._tau_d)
+        if not self._depress_first:  # V3: this frame's steering error, this frame's φ
+            learned = self._learn_events(dan, ended, theta_goal, sigma, phi, self._tau_d)
 
         esc = self._escape
         if esc is not None:
@@ -344,6 +338,16 @@ class Agent:
             side = 1 - esc.side
         if side is not None:
             dan[side] = 1
+
+    def _learn_events(self, dan: list[int], ended: cx.EscapePlan | None, theta_goal: float, sigma: float,
+                      phi: float, back: int) -> tuple[int, int]:
+        """Fire an ending escape's DAN (``_fire_end_side``, with φ as given), then depress each
+        MBON whose DAN fired for the view ``back`` frames behind the newest."""
+        if ended is not None:
+            self._fire_end_side(dan, ended, theta_goal, sigma, phi)
+        if self._uses_mb and (dan[LEFT] or dan[RIGHT]):
+            return self._learn(dan, back)
+        return (0, 0)
 
     def _learn(self, dan: list[int], back: int) -> tuple[int, int]:
         """Depress each MBON whose DAN fired for the view ``back`` frames behind the newest."""

@@ -79,7 +79,8 @@ def conformance_jobs(reference: dict, seeds: tuple[int, ...], frames: int = 500,
     return jobs
 
 
-def _figures(lines: list[dict]) -> dict:
+def trial_figures(lines: list[dict]) -> dict:
+    """Mean SR, SPL and collisions of trial lines, and their count n (unrounded)."""
     n = len(lines)
     return {"SR": sum(bool(x["success"]) for x in lines) / n, "SPL": sum(x["spl"] for x in lines) / n,
             "collisions": sum(x["collisions"] for x in lines) / n, "n": n}
@@ -108,12 +109,12 @@ def summarise(lines: list[dict], reference: dict) -> dict:
     def learnt_line(trials: list[dict]) -> dict:
         return trials[learnt_position([x["spl"] for x in trials])]
 
-    trial_one = {s: _figures(first[s]) for s in seeds}
-    learn_first = {s: _figures([t[0] for t in learning[s]]) for s in seeds if learning[s]}
-    learn_learnt = {s: _figures([learnt_line(t) for t in learning[s]]) for s in seeds if learning[s]}
+    trial_one = {s: trial_figures(first[s]) for s in seeds}
+    learn_first = {s: trial_figures([t[0] for t in learning[s]]) for s in seeds if learning[s]}
+    learn_learnt = {s: trial_figures([learnt_line(t) for t in learning[s]]) for s in seeds if learning[s]}
     trials_used = {s: statistics.fmean(len(t) for t in learning[s]) for s in seeds if learning[s]}
-    a2_figures = _figures(a2) if a2 else None
-    a2_learning = _figures([x for x in a2 if x.get("learning")]) if any(x.get("learning") for x in a2) else None
+    a2_figures = trial_figures(a2) if a2 else None
+    a2_learning = trial_figures([x for x in a2 if x.get("learning")]) if any(x.get("learning") for x in a2) else None
     targets = reference["targets"]
     summary: dict = {"seeds": [int(s[1:]) for s in seeds], "A2": a2_figures, "trial_one": trial_one,
                      "learning": {"A2": a2_learning, "first": learn_first, "learnt": learn_learnt,

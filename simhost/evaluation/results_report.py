@@ -173,10 +173,12 @@ def _file_subset(dataset: str, episodes: list, lines: list[dict]) -> list[str]:
     """The "A subset" line of a run over part of an episode file (e.g. `bench --per-scene 2`)."""
     from simhost.transport.launch import ROOT
 
+    from simhost.task.episodes import read_dataset
+
     path = Path(dataset) if Path(dataset).is_absolute() else ROOT / dataset
     if not path.exists():
         return []
-    total = len(json.loads(path.read_text()).get("episodes", []))
+    total = len(read_dataset(path))
     if len(episodes) >= total:
         return []
     return [f"**A subset**: {len(episodes)} of the {total} episodes of `{Path(dataset).name}`"

@@ -27,6 +27,7 @@ import statistics
 from dataclasses import dataclass
 from pathlib import Path
 
+from simhost.evaluation.conformance import trial_figures
 from simhost.evaluation.jobs import EpisodeJob, RunSpec, job_from_episode
 from simhost.task.datasets import DATA_DIR, standard_dataset
 
@@ -81,10 +82,8 @@ def velocity_conformance_jobs(reference: dict, seeds: tuple[int, ...], frames: i
 
 
 def _figures(lines: list[dict]) -> dict:
-    n = len(lines)
-    return {"SR": sum(bool(x["success"]) for x in lines) / n, "SPL": sum(x["spl"] for x in lines) / n,
-            "collisions": sum(x["collisions"] for x in lines) / n,
-            "path_m": sum(x["path_length"] for x in lines) / n, "n": n}
+    """The discrete conformance's figures (SR, SPL, collisions, n) and the mean path length."""
+    return {**trial_figures(lines), "path_m": sum(x["path_length"] for x in lines) / len(lines)}
 
 
 def by_trial(lines: list[dict], trials: int) -> list[dict]:

@@ -480,10 +480,8 @@ def _furnish_room(rng: np.random.Generator, room: _Rect, keepouts: list[_Rect], 
             solids = _make_piece(rng, kind, x, y, yaw, counter[0])
             aabb = _aabb_of(solids)
             if against_wall:  # slide flush against the nearest wall
-                dx0, dx1 = aabb.x0 - inner.x0, inner.x1 - aabb.x1
-                dy0, dy1 = aabb.y0 - inner.y0, inner.y1 - aabb.y1
-                k = int(np.argmin([dx0, dx1, dy0, dy1]))
-                shift = [(-dx0, 0.0), (dx1, 0.0), (0.0, -dy0), (0.0, dy1)][k]
+                gaps = [aabb.x0 - inner.x0, inner.x1 - aabb.x1, aabb.y0 - inner.y0, inner.y1 - aabb.y1]
+                shift = _flush(aabb, inner, int(np.argmin(gaps)))
                 solids = tuple(_shifted(sol, *shift) for sol in solids)
                 aabb = _aabb_of(solids)
             if _fits(aabb, inner, placed + out, keepouts, s):

@@ -4,6 +4,7 @@ whose liveliness token is seen before its control queryable has reached the body
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 
@@ -39,23 +40,30 @@ def _controller(endpoint: str, queryable_after_s: float, answer: str, received: 
         token.undeclare()
 
 
-def _call(queryable_after_s: float, answer: str) -> tuple[object, list, int]:
+@contextlib.contextmanager
+def _linked(queryable_after_s: float, answer: str, control_timeout_s: float = 5.0):
+    """A body's link to a stand-in controller, once its token is seen; (link, what it received)."""
     endpoint, received, stop = new_endpoint(), [], threading.Event()
     thread = threading.Thread(target=_controller, args=(endpoint, queryable_after_s, answer, received, stop))
     thread.start()
     try:
         settings = RobotLinkSettings(zenoh=ZenohSettings(connect=(endpoint,)), wait_controller_s=20.0,
-                                     control_timeout_s=5.0)
+                                     control_timeout_s=control_timeout_s)
         with RobotLink(settings) as link:
             link.wait_for_controller()
-            try:
-                result: object = link.control(START)
-            except LinkError as e:
-                result = e
-            return result, received, link.stats.control_retries
+            yield link, received
     finally:
         stop.set()
         thread.join(timeout=30.0)
+
+
+def _call(queryable_after_s: float, answer: str) -> tuple[object, list, int]:
+    with _linked(queryable_after_s, answer) as (link, received):
+        try:
+            result: object = link.control(START)
+        except LinkError as e:
+            result = e
+        return result, received, link.stats.control_retries
 
 
 def test_a_control_call_before_the_queryable_arrives_is_asked_again_and_answered_once():
@@ -73,19 +81,9 @@ def test_an_error_answer_is_not_resent():
 
 @pytest.mark.timeout(60)
 def test_no_queryable_at_all_gives_up_after_the_control_timeout():
-    endpoint, stop = new_endpoint(), threading.Event()
-    thread = threading.Thread(target=_controller, args=(endpoint, 60.0, "ack", [], stop))
-    thread.start()
-    try:
-        settings = RobotLinkSettings(zenoh=ZenohSettings(connect=(endpoint,)), wait_controller_s=20.0,
-                                     control_timeout_s=1.0)
-        with RobotLink(settings) as link:
-            link.wait_for_controller()
-            started = time.monotonic()
-            with pytest.raises(LinkError, match="no reply to EpisodeStart"):
-                link.control(START)
-            assert 0.9 <= time.monotonic() - started < 5.0
-            assert link.stats.control_retries >= 5
-    finally:
-        stop.set()
-        thread.join(timeout=70.0)
+    with _linked(queryable_after_s=60.0, answer="ack", control_timeout_s=1.0) as (link, _):
+        started = time.monotonic()
+        with pytest.raises(LinkError, match="no reply to EpisodeStart"):
+            link.control(START)
+        assert 0.9 <= time.monotonic() - started < 5.0
+        assert link.stats.control_retries >= 5
