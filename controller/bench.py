@@ -1,9 +1,9 @@
 """Controller step benchmark (the README's "Measured" table).
 
-    python -m controller.bench [--json PATH] [--steps N]
+    python -m controller.bench [--json PATH] [--steps N] [--size PX]
 
-Times ``Agent.step`` (64×64 RGB frame → command, full model, learning events injected by
-a collision every 50 frames), a per-stage breakdown, a naive dense implementation of the
+Times ``Agent.step`` (RGB frame → command, 64×64 by default or ``--size``; full model, learning
+events injected by a collision every 50 frames), a per-stage breakdown, a naive dense implementation of the
 same equations timed in the same run, the MB arena size, the process RSS and memory growth
 over 10,000 steps. Prints a summary and optionally writes it as JSON.
 
@@ -53,18 +53,20 @@ HIT_DIRECTIONS = (math.pi, -2 * math.pi / 3, 2 * math.pi / 3)  # head-on, left, 
 
 
 def make_frames(n: int, seed: int, h: int = 64, w: int = 64) -> list[np.ndarray]:
-    """Seeded RGB frames with structure: a textured background and a few moving blocks."""
+    """Seeded RGB frames with structure: a textured background and a few moving blocks. Block
+    sizes and speeds scale with the frame (64 px: as drawn), so a larger frame shows the same scene."""
     rng = np.random.default_rng(seed)
+    scale = max(1, min(h, w) // 64)
     base = rng.integers(40, 200, (h, w, 3), dtype=np.uint8)
-    base = cv2.GaussianBlur(base, (0, 0), 2.0)
-    blocks = [(rng.integers(0, h), rng.integers(0, w), rng.integers(6, 24), rng.integers(6, 24),
+    base = cv2.GaussianBlur(base, (0, 0), 2.0 * scale)
+    blocks = [(rng.integers(0, h), rng.integers(0, w), rng.integers(6, 24) * scale, rng.integers(6, 24) * scale,
                rng.integers(0, 256, 3)) for _ in range(5)]
     frames = []
     for i in range(n):
         img = base.copy()
         for y0, x0, bh, bw, colour in blocks:
-            y = int(y0 + 3 * i) % h
-            x = int(x0 + 2 * i) % w
+            y = int(y0 + 3 * scale * i) % h
+            x = int(x0 + 2 * scale * i) % w
             img[y:y + bh, x:x + bw] = colour
         frames.append(img)
     return frames
@@ -225,12 +227,16 @@ def machine_info() -> dict[str, Any]:
             "opencv_threads": cv2.getNumThreads()}
 
 
-def run(steps: int, naive_steps: int, growth_steps: int, seed: int, n_kc: int | None = None) -> dict[str, Any]:
+def run(steps: int, naive_steps: int, growth_steps: int, seed: int, n_kc: int | None = None,
+        size: int = 64) -> dict[str, Any]:
     """The figures of the module docstring; `n_kc` (k = 1 % of it) replaces the profile's MB size
-    for the velocity motor (10 000), e.g. 32 000 for the paper's and the discrete robot's."""
+    for the velocity motor (10 000), e.g. 32 000 for the paper's and the discrete robot's; `size`
+    [px] the side of the input frames (256: the authors' released code's)."""
     cv2.setNumThreads(1)
-    frames = make_frames(400, seed)
-    obs = make_observations(frames)
+    # 400 distinct frames at 64 px; fewer at a larger size so that the benchmark's own frames
+    # (400 × 256² × 3 B = 79 MB) do not count as the controller's RSS
+    frames = make_frames(max(25, 400 * 64 * 64 // (size * size)), seed, size, size)
+    obs = make_observations([frames[t % len(frames)] for t in range(400)])  # 400 steps of collisions
     rss_start = rss_bytes()
     agent = Agent(AgentSettings() if n_kc is None else AgentSettings(n_kc=n_kc, k=n_kc // 100))
     episode = _Episode(agent)
@@ -285,7 +291,7 @@ def run(steps: int, naive_steps: int, growth_steps: int, seed: int, n_kc: int | 
         "targets": TARGETS,
         "settings": {"steps": steps, "naive_steps": naive_steps, "seed": seed,
                      "collision_every": COLLISION_EVERY, "trial_frames": TRIAL_FRAMES,
-                     "frame": "64x64 RGB", "motor": "velocity"},
+                     "frame": f"{size}x{size} RGB", "motor": "velocity"},
     }
 
 
@@ -301,7 +307,7 @@ def summary(r: dict[str, Any]) -> str:
         f"{r['machine']['platform']}, numpy {r['machine']['numpy']}, "
         f"opencv {r['machine']['opencv']} ({r['machine']['opencv_threads']} thread), "
         f"env {r['machine']['env']}",
-        f"step (full model, {r['n_kc']} KCs, {f['n']} steps, {f['learning_events']} learning events): "
+        f"step (full model, {r['n_kc']} KCs, {r['settings']['frame']} frames, {f['n']} steps, {f['learning_events']} learning events): "
         f"p50 {f['p50_us']:.0f} µs [{mark(f['p50_us'] <= TARGETS['p50_us'])}], "
         f"p99 {f['p99_us']:.0f} µs [{mark(f['p99_us'] <= TARGETS['p99_us'])}], "
         f"mean {f['mean_us']:.0f} µs, max {f['max_us']:.0f} µs; "
@@ -333,13 +339,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--n-kc", type=int, default=None, metavar="N",
                         help="Kenyon cells (k = N/100); default the velocity profile's 10 000; 32000 = the"
                              " paper's and the discrete robot's MB")
+    parser.add_argument("--size", type=int, default=64, metavar="PX",
+                        help="[px] side of the input frames (default 64; 256 = the authors' released code's)")
     add_debug_option(parser)
     args = parser.parse_args(argv)
+    if not 8 <= args.size <= 1024:
+        parser.error(f"--size: expected 8 to 1024 px, got {args.size}")
     if args.steps < 1 or args.naive_steps < 1 or args.growth_steps < 1:
         parser.error("--steps, --naive-steps and --growth-steps must be ≥ 1")
     if args.n_kc is not None and args.n_kc < 100:
         parser.error(f"--n-kc: expected ≥ 100 (k = N/100 ≥ 1), got {args.n_kc}")
-    result = run(args.steps, args.naive_steps, args.growth_steps, args.seed, args.n_kc)
+    result = run(args.steps, args.naive_steps, args.growth_steps, args.seed, args.n_kc, args.size)
     print(summary(result))
     if args.json:
         directory = os.path.dirname(os.path.abspath(args.json))

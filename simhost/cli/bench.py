@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise SystemExit(f"bench: --agent: {exc}") from None
     results = ResultsLog(args.out, {"kind": "bench", "frames": frames, "trials": trials, "episodes": source,
-                                    "renderer": renderer_from(args),
+                                    "renderer": renderer_from(args), "image_size": args.size,
                                     "profile": profile, **({"agent": args.agent} if args.agent else {}),
                                     **({"velocity_robot": args.velocity_robot} if args.velocity_robot != "published" else {})})
     print(f"bench: {len(jobs)} episodes ({len(results.finished & {j.key for j in jobs})} already done),"

@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         jobs = conformance_jobs(reference, tuple(args.seeds), args.frames, args.agent, args.limit)
     results = ResultsLog(args.out, {"kind": "conformance", "frames": args.frames, "seeds": list(args.seeds),
-                                    "renderer": renderer_from(args),
+                                    "renderer": renderer_from(args), "image_size": args.size,
                                     **({"robot": "velocity"} if args.robot == "velocity" else {}),
                                     **({"agent": args.agent} if args.agent else {})})
     print(f"conformance ({args.robot}): {len(jobs)} episodes × (A2 + {len(args.seeds)} MB seeds),"

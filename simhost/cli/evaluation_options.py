@@ -1,4 +1,5 @@
-"""The options `bench` and `sweep` share: how many workers, on which transport and backend."""
+"""The options `bench`, `sweep` and `conformance` share: how many workers, on which transport and
+backend, and the camera (renderer and frame size)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from pathlib import Path
 
 from simhost.evaluation.links import TRANSPORTS
 from simhost.evaluation.runner import BACKENDS
+from simhost.evaluation.jobs import DEFAULT_IMAGE_SIZE
 from simhost.evaluation.workers import PoolSettings
 from simhost.cli.renderer_option import add_renderer_option, renderer_from
 
@@ -31,10 +33,23 @@ def add_evaluation_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-attempts", type=int, default=2, help="attempts per job before it is reported failed")
     p.add_argument("--job-timeout", type=float, default=3 * 3600.0, help="[s] a job running longer is stopped")
     add_renderer_option(p)
+    p.add_argument("--size", type=_camera_side, default=DEFAULT_IMAGE_SIZE, metavar="PX",
+                   help=f"[px] the camera's side (default {DEFAULT_IMAGE_SIZE}; the authors' released code used 256)")
+
+
+def _camera_side(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number of pixels, 8 to 1024, got {text!r}") from None
+    if not 8 <= value <= 1024:
+        raise argparse.ArgumentTypeError(f"expected a whole number of pixels, 8 to 1024, got {value}")
+    return value
 
 
 def pool_settings(args: argparse.Namespace, out: Path) -> PoolSettings:
     if args.address is not None and args.backend != "ray":
         raise SystemExit("--address: only with --backend ray")
     return PoolSettings(workers=args.workers, log_dir=out / "logs", max_attempts=args.max_attempts,
-                        job_timeout_s=args.job_timeout, transport=args.transport, renderer=renderer_from(args))
+                        job_timeout_s=args.job_timeout, transport=args.transport, renderer=renderer_from(args),
+                        image_size=args.size)

@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
                       velocity_profile=args.velocity_robot)
     results = ResultsLog(args.out, {"kind": "sweep", "episode": episode.episode_id, "trials": trials,
                                     "frames": frames, "seed": args.seed, "grid": args.grid, "dataset": dataset,
-                                    "renderer": renderer_from(args),
+                                    "renderer": renderer_from(args), "image_size": args.size,
                                     **({"velocity_robot": args.velocity_robot} if args.velocity_robot != "published" else {}),
                                     **({"agent": args.agent} if args.agent else {}),
                                     **({"episode_rule": rule} if rule != "geometry" else {}),

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from simhost.evaluation import conformance, velocity_conformance
+from simhost.evaluation.jobs import DEFAULT_IMAGE_SIZE
 from simhost.evaluation.results_log import read_lines
 
 
@@ -25,18 +26,21 @@ class ConformanceRuns:
     lines: list[dict]
     sources: tuple[Path, ...]
     notes: tuple[str, ...] = ()  # run.json's `note`s: how a directory relates to the code of now
+    image_size: int = DEFAULT_IMAGE_SIZE  # [px] the camera's side in every run
+    renderers: tuple[str, ...] = ("tiny",)  # the cameras the runs' frames came from
 
     @property
     def note(self) -> str:
         """The settings in words, for a table's title."""
         profile = self.agent.get("profile", "published")
         rest = {k: v for k, v in self.agent.items() if k != "profile"}
-        return f"{profile} profile" + (f", `{json.dumps(rest)}`" if rest else "")
+        return (f"{profile} profile" + (f", `{json.dumps(rest)}`" if rest else "")
+                + f", {self.image_size} px frames ({' and '.join(self.renderers)} camera)")
 
 
 def read_runs(dirs: list[Path]) -> ConformanceRuns:
     """The runs in `dirs` together (ConformanceRunsError when they cannot be)."""
-    lines, agents, robots, notes = [], set(), set(), []
+    lines, agents, robots, sizes, renderers, notes = [], set(), set(), set(), set(), []
     for d in dirs:
         run_file = Path(d) / "run.json"
         if not run_file.exists():
@@ -44,6 +48,8 @@ def read_runs(dirs: list[Path]) -> ConformanceRuns:
         settings = json.loads(run_file.read_text())
         agents.add(json.dumps(settings.get("agent", {}), sort_keys=True))
         robots.add(settings.get("robot", "discrete"))
+        sizes.add(int(settings.get("image_size", DEFAULT_IMAGE_SIZE)))  # before `--size`: 64 px
+        renderers.add(settings.get("renderer", "tiny"))  # before the GL camera: TinyRenderer
         if settings.get("note") and settings["note"] not in notes:
             notes.append(settings["note"])
         lines += read_lines(Path(d) / "trials.jsonl")
@@ -51,7 +57,10 @@ def read_runs(dirs: list[Path]) -> ConformanceRuns:
         raise ConformanceRunsError(f"the directories ran other settings ({sorted(agents)})")
     if len(robots) > 1:
         raise ConformanceRunsError(f"the directories ran other robots ({sorted(robots)})")
-    return ConformanceRuns(robots.pop(), json.loads(agents.pop()), lines, tuple(Path(d) for d in dirs), tuple(notes))
+    if len(sizes) > 1:
+        raise ConformanceRunsError(f"the directories ran other frame sizes ({sorted(sizes)} px)")
+    return ConformanceRuns(robots.pop(), json.loads(agents.pop()), lines, tuple(Path(d) for d in dirs), tuple(notes),
+                           sizes.pop(), tuple(sorted(renderers)))
 
 
 def tables(runs: ConformanceRuns) -> tuple[dict, str]:

@@ -42,6 +42,7 @@ from simhost.task.experiment import EpisodePlan, run_episode
 from simhost.task.trial import Body, Link, TrialRecord
 
 PATH_DECIMALS = 2  # [m] stored paths are rounded to 1 cm (plots only)
+DEFAULT_IMAGE_SIZE = 64  # [px] the camera side of every result before `--size` (SimBodySettings' default)
 
 
 class JobFailed(RuntimeError):
@@ -80,6 +81,7 @@ class EpisodeJob:
     velocity_profile: str = "published"  # the velocity robot's body: "published" (the authors' Freight) | "scaled"
     seed: int = 0  # motor-noise seed of trial 1 (trial k: seed + k − 1)
     renderer: str = "tiny"  # the body's camera: "gl" | "tiny" (`simhost.world.camera`; the pool sets it)
+    image_size: int = DEFAULT_IMAGE_SIZE  # [px] the camera's side (the pool sets it)
     keep_paths: bool = True  # return the trials' paths (for Fig. 4-like plots)
     extra: dict = field(default_factory=dict)  # copied into every trial line (e.g. sweep cell)
 
@@ -170,7 +172,7 @@ def make_body(job: EpisodeJob, render_cache=None) -> Body:
     return SimBody(load_scene(job.scene_id), SimBodySettings(
         robot=job.robot, sigma_omega=job.sigma_omega, bias_omega=job.bias_omega, sigma_v=job.sigma_v,
         bias_v=job.bias_v, velocity_profile=job.velocity_profile, seed=job.seed,
-        world=WorldSettings(renderer=job.renderer)), render_cache)
+        width=job.image_size, height=job.image_size, world=WorldSettings(renderer=job.renderer)), render_cache)
 
 
 def trial_line(job: EpisodeJob, run: RunSpec, record: TrialRecord, n_run_trials: int) -> dict:
@@ -191,7 +193,8 @@ def trial_line(job: EpisodeJob, run: RunSpec, record: TrialRecord, n_run_trials:
         **({"velocity_profile": job.velocity_profile} if job.robot == "velocity" else {}),
         "profile": (record.agent or {}).get("profile"),  # what the controller ran, its overrides
         "overrides": {k: v for k, v in (record.agent or {}).items() if k not in ("variant", "profile")},
-        "reason": record.reason[:200], "wall_s": round(record.wall_s, 3), "renderer": job.renderer, **job.extra,
+        "reason": record.reason[:200], "wall_s": round(record.wall_s, 3), "renderer": job.renderer,
+        **({"image_size": job.image_size} if job.image_size != DEFAULT_IMAGE_SIZE else {}), **job.extra,
     }
 
 

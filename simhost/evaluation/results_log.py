@@ -48,6 +48,8 @@ class ResultsLog:
             previous = json.loads(run_path.read_text())
             if "renderer" in settings and "renderer" not in previous:
                 previous["renderer"] = "tiny"  # written before the GL camera: every frame was TinyRenderer's
+            if "image_size" in settings and "image_size" not in previous:
+                previous["image_size"] = 64  # written before `--size`: every frame was 64 × 64
             if previous != settings:
                 changed = sorted(k for k in set(previous) | set(settings) if previous.get(k) != settings.get(k))
                 raise UsageError(

@@ -1,0 +1,54 @@
+"""`--size` (issue 21, the frame size decided by measurement): the camera side reaches the bodies of
+the evaluation's jobs, is written where a reader sees it, and a results directory of before the
+option resumes as 64 px."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
+from simhost.evaluation.jobs import DEFAULT_IMAGE_SIZE, RunSpec, job_from_episode, make_body, trial_line
+from simhost.evaluation.results_log import ResultsLog
+from simhost.task.datasets import standard_dataset
+from simhost.task.trial import TrialRecord, TrialSpec
+from protocol.cli_errors import UsageError
+
+RUNS = (RunSpec("A2", {"variant": "A2"}, 1, False),)
+
+
+def parse(*argv: str) -> argparse.Namespace:
+    p = argparse.ArgumentParser()
+    add_evaluation_options(p)
+    return p.parse_args(list(argv))
+
+
+def test_the_size_option_reaches_the_pool_and_is_checked(tmp_path: Path) -> None:
+    assert pool_settings(parse("--renderer", "tiny"), tmp_path).image_size == DEFAULT_IMAGE_SIZE == 64
+    assert pool_settings(parse("--renderer", "tiny", "--size", "256"), tmp_path).image_size == 256
+    for bad in ("0", "4", "2000", "big"):
+        with pytest.raises(SystemExit):
+            parse("--size", bad)
+
+
+def test_a_job_of_another_size_renders_frames_of_that_size_and_says_so() -> None:
+    episode = standard_dataset("discrete")[0]
+    job = replace(job_from_episode(episode, "bench", RUNS, 5), renderer="tiny", image_size=40)
+    with make_body(job) as body:
+        body.reset(*job.start)
+        assert body.sense().image.shape == (40, 40, 3)
+    record = TrialRecord(TrialSpec(episode.episode_id, 1, job.start, job.goal))
+    assert trial_line(job, RUNS[0], record, 1)["image_size"] == 40
+    # 64 px lines stay as they were written before the option (readers take a missing size as 64)
+    assert "image_size" not in trial_line(replace(job, image_size=64), RUNS[0], record, 1)
+
+
+def test_a_directory_of_before_the_option_resumes_as_64_px(tmp_path: Path) -> None:
+    (tmp_path / "run.json").write_text(json.dumps({"kind": "bench", "renderer": "gl"}))
+    ResultsLog(tmp_path, {"kind": "bench", "renderer": "gl", "image_size": 64})  # resumes
+    with pytest.raises(UsageError, match="image_size"):
+        ResultsLog(tmp_path, {"kind": "bench", "renderer": "gl", "image_size": 256})
