@@ -41,8 +41,8 @@ from controller.agent import Agent, Observation, StepOutput, escape_rules  # noq
 from controller.mushroom_body import kwta  # noqa: E402
 from controller.settings import LEFT, RIGHT, AgentSettings  # noqa: E402
 from protocol.cli_errors import OneLineParser, add_debug_option, run_main  # noqa: E402
-from protocol.host_facts import machine_info as host_machine_info  # noqa: E402
-from protocol.host_facts import rss_bytes  # noqa: E402
+from protocol.measurement import machine_info as host_machine_info  # noqa: E402
+from protocol.measurement import percentiles, rss_bytes  # noqa: E402
 
 TARGETS = {"p50_us": 1000.0, "p99_us": 2000.0, "ratio": 50.0,
            "arena_bytes": 4 * 1024 * 1024, "rss_bytes": 100 * 1024 * 1024, "growth_bytes": 0}
@@ -83,9 +83,8 @@ def make_observations(frames: Sequence[np.ndarray]) -> list[Observation]:
 
 
 def percentiles_us(samples_ns: Sequence[int]) -> dict[str, float]:
-    a = np.asarray(samples_ns, np.float64) / 1e3
-    return {"p50_us": float(np.percentile(a, 50)), "p99_us": float(np.percentile(a, 99)),
-            "mean_us": float(a.mean()), "max_us": float(a.max()), "n": int(a.size)}
+    """p50, p99, mean, max [µs] of durations in ns, unrounded (`protocol.measurement`)."""
+    return percentiles(samples_ns, scale=1e-3, digits=None, unit="_us")  # type: ignore[return-value]
 
 
 def drive(

@@ -51,7 +51,7 @@ import zenoh
 from protocol.cli_errors import OneLineParser, UsageError, add_debug_option, run_main
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
-from protocol.host_facts import machine_info
+from protocol.measurement import machine_info, percentiles
 from protocol.keys import Keys
 from protocol.messages import Ack, Command, Consolidation, EpisodeStart, Frame, TrialEnd, TrialStart
 from protocol.transport import PeerPresence, ZenohSettings, declare_alive, open_session
@@ -450,10 +450,10 @@ class ConformanceChecker:
         self.c_rate.summary = f"{fps:.1f} frames/s arriving (expected {s.rate_hz:g} ± {100 * s.rate_tolerance:.0f} %)"
         if abs(fps - s.rate_hz) > s.rate_tolerance * s.rate_hz:
             self.c_rate.fail(f"{fps:.2f} frames/s, expected {s.rate_hz:g} ± {100 * s.rate_tolerance:.0f} %")
-        p99, worst = float(np.percentile(jitter, 99)), float(jitter.max())
-        self.c_jitter.figures = {"p50_ms": round(float(np.median(jitter)), 3), "p99_ms": round(p99, 3),
-                                 "max_ms": round(worst, 3)}
-        self.c_jitter.summary = f"|interval - period| p50 {np.median(jitter):.2f} ms, p99 {p99:.2f} ms, max {worst:.1f} ms"
+        spread = percentiles(jitter, digits=None)
+        p50, p99, worst = spread["p50"], spread["p99"], spread["max"]
+        self.c_jitter.figures = {"p50_ms": round(p50, 3), "p99_ms": round(p99, 3), "max_ms": round(worst, 3)}
+        self.c_jitter.summary = f"|interval - period| p50 {p50:.2f} ms, p99 {p99:.2f} ms, max {worst:.1f} ms"
         if p99 > s.max_jitter_ms:
             self.c_jitter.fail(f"p99 {p99:.2f} ms > {s.max_jitter_ms:g} ms")
 

@@ -42,7 +42,7 @@ def test_controller_needs_nothing_of_the_simulator() -> None:
     roots = imported_roots("controller")
     assert not roots & {"pybullet", "matplotlib", "simhost", "tqdm", "skfmm"}, roots & {"pybullet", "matplotlib", "simhost"}
     assert not roots & {"foxglove", "mcap", "websockets"}, "the live view is a separate command (python -m liveview)"
-    assert "ray" not in roots, "the cluster backend is the simulator host's (simhost.evaluation.ray_backend)"
+    assert "ray" not in roots, "the cluster backend is the simulator host's (simhost.experiments.ray_backend)"
     assert "protocol" in roots
 
 
@@ -126,3 +126,56 @@ def test_the_processes_the_controller_starts_run_nothing_of_the_simulator() -> N
     roots = set(out.stdout.split())
     assert "foxglove" in roots and "protocol" in roots
     assert not roots & {"simhost", "pybullet", "matplotlib", "controller", "skfmm", "tqdm"}, roots
+
+# simhost's own order (docs/architecture.md): a package imports only packages of a lower rank; the
+# four of rank 3 are siblings that do not import one another, but for the one pair named below.
+SIMHOST_RANKS = {"world": 0, "task": 1, "transport": 2, "experiments": 3, "perf": 3, "viz": 3, "gym": 3,
+                 "cli": 4}
+SIBLING_IMPORTS = {("perf", "viz"): "the live-view benchmark (perf.live_view) times the live view it starts"}
+
+
+def simhost_imports() -> set[tuple[str, str, str]]:
+    """(importing module, its simhost package, the simhost package it imports), from the source."""
+    found = set()
+    for path in (ROOT / "simhost").rglob("*.py"):
+        parts = path.relative_to(ROOT / "simhost").parts
+        if len(parts) < 2:
+            continue  # simhost/__main__.py, __init__.py: the entry point, above every package
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            for name in names:
+                bits = name.split(".")
+                if bits[0] == "simhost" and len(bits) > 1 and bits[1] != parts[0]:
+                    found.add((".".join(("simhost", *path.relative_to(ROOT / "simhost").with_suffix("").parts)),
+                               parts[0], bits[1]))
+    return found
+
+
+def test_simhost_packages_import_only_down_the_order() -> None:
+    assert {p.name for p in (ROOT / "simhost").iterdir() if (p / "__init__.py").exists()} == set(SIMHOST_RANKS)
+    wrong = sorted(f"{module} imports simhost.{to}" for module, at, to in simhost_imports()
+                   if SIMHOST_RANKS[to] > SIMHOST_RANKS[at]
+                   or (SIMHOST_RANKS[to] == SIMHOST_RANKS[at] and (at, to) not in SIBLING_IMPORTS))
+    assert not wrong, wrong
+
+
+def test_the_order_test_sees_an_import_up_the_order(tmp_path, monkeypatch) -> None:
+    """The check above reads real sources: an upward import placed in a copy is found."""
+    import shutil
+
+    copy = tmp_path / "simhost"
+    shutil.copytree(ROOT / "simhost", copy, ignore=shutil.ignore_patterns("data", "__pycache__"))
+    (copy / "world" / "upward.py").write_text("from simhost.cli import main\n")
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    assert ("simhost.world.upward", "world", "cli") in simhost_imports()
+
+
+def test_nothing_imports_a_command_line_module_for_its_helpers() -> None:
+    """simhost.cli modules are entry points: what another module needs lives below them (no re-exports)."""
+    outside = {m for m in modules_importing("simhost", "simhost.cli") if not m.startswith("simhost.cli")}
+    outside |= modules_importing("deploy", "simhost.cli")
+    assert outside <= {"simhost.__main__"}, outside
+    for path in (ROOT / "simhost" / "cli").glob("*.py"):
+        assert "__all__" not in path.read_text(), f"{path.name}: a command module re-exports"

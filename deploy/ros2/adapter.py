@@ -46,6 +46,7 @@ from deploy.robot_adapter import run_episode
 from protocol.cli_errors import OneLineParser, UsageError, add_debug_option
 from protocol.codec import decode
 from protocol.errors import ProtocolError
+from protocol.measurement import percentiles
 from protocol.messages import Collision, Command, Frame
 from protocol.rejects import RejectCounter
 from protocol.robot_link import Capture, RobotLink, RobotLinkSettings
@@ -356,13 +357,6 @@ class RosRobot:
 
 
 # --- figures and the command line -----------------------------------------------------------------------
-
-
-def percentiles(values) -> dict:
-    a = np.asarray(list(values), dtype=np.float64)
-    if a.size == 0:
-        return {"p50": None, "p99": None, "n": 0}
-    return {"p50": round(float(np.median(a)), 3), "p99": round(float(np.percentile(a, 99)), 3), "n": int(a.size)}
 
 
 def summary(robot: RosRobot, results, goal: tuple[float, float], radius: float) -> dict:

@@ -26,12 +26,12 @@ from pathlib import Path
 import numpy as np
 import zenoh
 
-from deploy.ros2.adapter import percentiles, write_json
+from deploy.ros2.adapter import write_json
 from deploy.ros2.fake_robot import FakeRos2Robot
 from protocol.cli_errors import OneLineParser, add_debug_option, run_main
-from protocol.host_facts import machine_info
+from protocol.measurement import machine_info, percentiles, process_cpu_s
 from protocol.transport import ZenohSettings, free_tcp_endpoint, make_config
-from simhost.cli.profile import cpu_load, process_cpu_s
+from simhost.perf.profiling import cpu_load
 from simhost.transport.launch import controller_process, module_process
 from simhost.world.kinematic import KinematicRobot, KinematicSettings, room_with_obstacle
 

@@ -12,7 +12,7 @@ seeds of `house_scene_seeds`) are generated with those settings and saved as sce
 iGibson rule, `RandomPairSettings`, `DATASET_SEED`, 7 a scene) into `<out>/episodes.json`. With no
 `--set` they are the standard house scenes and episodes. `--standard` runs the committed set
 (`simhost/data/val_velocity_house.json`) instead. Then A1, trial 1, on the velocity robot (published
-profile), 500 frames, through the benchmark's own job runner (`simhost.evaluation`); resumable.
+profile), 500 frames, through the benchmark's own job runner (`simhost.experiments`); resumable.
 Prints A1's SR, SPL and collisions, the share of episodes whose straight line is free of fixed
 solids, and SR by start-goal distance.
 """
@@ -27,10 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from simhost.evaluation.jobs import RunSpec, job_from_episode
-from simhost.evaluation.results_log import ResultsLog, read_lines
-from simhost.evaluation.runner import run_pending
-from simhost.evaluation.workers import PoolSettings
+from simhost.experiments.jobs import RunSpec, job_from_episode
+from simhost.experiments.results_log import ResultsLog, read_lines
+from simhost.experiments.runner import run_pending
+from simhost.experiments.workers import PoolSettings
 from simhost.task.datasets import DATASET_SEED, dataset_path, read_episode_file
 from simhost.task.episodes import RandomPairSettings, build_validation_set, write_dataset
 from simhost.world.engine import robot_grid
@@ -86,7 +86,7 @@ def draw_houses(scene_ids: list[str], work: Path, path: Path) -> None:
     """The scenes top-down as `trial_report.plot_trials` draws them (movable objects brown), side by side."""
     import cv2
 
-    from simhost.evaluation.trial_report import plot_trials
+    from simhost.experiments.trial_report import plot_trials
     from simhost.world.occupancy import ROBOT_SHAPES
 
     panels = []

@@ -17,11 +17,11 @@ from pathlib import Path
 
 from controller.settings import AgentSettings
 from simhost.cli.run import agent_settings_arg
-from simhost.evaluation.bench import select_episodes, session_line, unfinished, write_bench_outputs
-from simhost.evaluation.jobs import RUN_OWNED_SETTINGS, bench_runs, job_from_episode
-from simhost.evaluation.results_log import ResultsLog, read_lines
-from simhost.evaluation.runner import run_pending
-from simhost.evaluation.summary import learning_trials, load_paper, markdown_tables
+from simhost.experiments.bench import select_episodes, session_line, unfinished, write_bench_outputs
+from simhost.experiments.jobs import RUN_OWNED_SETTINGS, bench_runs, job_from_episode
+from simhost.experiments.results_log import ResultsLog, read_lines
+from simhost.experiments.runner import run_pending
+from simhost.experiments.summary import learning_trials, load_paper, markdown_tables
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
 from simhost.cli.renderer_option import renderer_from
 

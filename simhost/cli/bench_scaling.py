@@ -1,6 +1,6 @@
 """`python -m simhost bench-scaling`: frames/s of the evaluation for 1 and 2 workers, in process
 and over Zenoh, on the local pool and on a local Ray, on one fixed subset of the benchmark
-(`simhost.evaluation.scaling`); checks that every cell wrote the same trial lines. Prints a
+(`simhost.perf.scaling`); checks that every cell wrote the same trial lines. Prints a
 markdown table (docs/scaling.md shows one); `--json PATH` writes the cells."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import argparse
 import json
 from pathlib import Path
 
-from simhost.evaluation.scaling import SUBSET, format_scaling, run_scaling
+from simhost.perf.scaling import SUBSET, format_scaling, run_scaling
 
 QUICK_SUBSET = ("--limit", "1", "--trials", "1", "--frames", "60")  # one episode per robot, short
 

@@ -1,7 +1,7 @@
 """`python -m simhost bench-speed`: how fast the simulator host evaluates frames on this machine:
 per robot, the camera and physics times, the stages of one evaluated frame in process, and
 frames/s in process and over Zenoh (two processes) measured in the same run
-(`simhost.evaluation.speed` says what each figure is). `--compare OLD.json` prints an earlier
+(`simhost.perf.speed` says what each figure is). `--compare OLD.json` prints an earlier
 run's figures beside these (before/after)."""
 
 from __future__ import annotations
@@ -10,12 +10,10 @@ import argparse
 import json
 from pathlib import Path
 
-from protocol.host_facts import machine_info
+from protocol.measurement import machine_info
 from simhost.cli.renderer_option import add_renderer_option, renderer_from
-from simhost.evaluation.speed import format_speed, run_speed, stats_ms
+from simhost.perf.speed import format_speed, run_speed
 from simhost.world.scene_ids import load_scene
-
-__all__ = ["add_parser", "stats_ms"]  # stats_ms: where simhost/viz/bench_live.py found it
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:

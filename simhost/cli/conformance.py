@@ -2,10 +2,10 @@
 
 `--robot discrete` (the default): trial 1 of the 43 discrete episodes the authors' agents were run
 on (A2, and the full model once per MB seed), and learning (≤ 10 trials) on the first 13; the
-tables beside the authors' figures and the checks of `simhost.evaluation.conformance`.
+tables beside the authors' figures and the checks of `simhost.experiments.conformance`.
 `--robot velocity`: the 30 random-pair episodes the authors' iGibson agents were run on, A2 and
 the full model over 5 trials per MB seed, SR, collisions and path length by trial beside theirs
-(`simhost.evaluation.velocity_conformance`). In parallel, resumable (`<out>/trials.jsonl`).
+(`simhost.experiments.velocity_conformance`). In parallel, resumable (`<out>/trials.jsonl`).
 Writes `<out>/conformance.md` and `conformance.json`. A benchmark: it prints, it does not assert.
 """
 
@@ -18,12 +18,12 @@ from pathlib import Path
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
 from simhost.cli.renderer_option import renderer_from
 from simhost.cli.run import agent_settings_arg
-from simhost.evaluation.bench import session_line, unfinished
-from simhost.evaluation.conformance import conformance_jobs, load_reference
-from simhost.evaluation.conformance_runs import ConformanceRuns, ConformanceRunsError, read_runs, tables
-from simhost.evaluation.results_log import ResultsLog, read_lines
-from simhost.evaluation.runner import run_pending
-from simhost.evaluation import velocity_conformance
+from simhost.experiments.bench import session_line, unfinished
+from simhost.experiments.conformance import conformance_jobs, load_reference
+from simhost.experiments.conformance_runs import ConformanceRuns, ConformanceRunsError, read_runs, tables
+from simhost.experiments.results_log import ResultsLog, read_lines
+from simhost.experiments.runner import run_pending
+from simhost.experiments import velocity_conformance
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:

@@ -7,10 +7,10 @@ import argparse
 import os
 from pathlib import Path
 
-from simhost.evaluation.links import TRANSPORTS
-from simhost.evaluation.runner import BACKENDS
-from simhost.evaluation.jobs import DEFAULT_IMAGE_SIZE
-from simhost.evaluation.workers import PoolSettings
+from simhost.experiments.links import TRANSPORTS
+from simhost.experiments.runner import BACKENDS
+from simhost.experiments.jobs import DEFAULT_IMAGE_SIZE
+from simhost.experiments.workers import PoolSettings
 from simhost.cli.renderer_option import add_renderer_option, renderer_from
 
 

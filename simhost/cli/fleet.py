@@ -1,7 +1,7 @@
 """`python -m simhost fleet`: N controller/body pairs in real time through one Zenoh router
 (loopback, scouting off; every robot and controller a client), each under its own `mbcx/<robot>`
 namespace; per robot and overall: 30 Hz held, round trip p50/p99, misses, CPU per pair, router
-CPU, and that no command crossed namespaces (`simhost.evaluation.fleet`). `--robots` takes a
+CPU, and that no command crossed namespaces (`simhost.perf.fleet`). `--robots` takes a
 list: each size runs in turn and a last table puts them side by side. The runs of
 `docs/long-runs.md` (an idle machine):
 
@@ -15,7 +15,7 @@ import json
 from pathlib import Path
 
 from simhost.cli.renderer_option import add_renderer_option, renderer_from
-from simhost.evaluation.fleet import FleetSettings, format_fleet, format_scaling, run_fleet
+from simhost.perf.fleet import FleetSettings, format_fleet, format_scaling, run_fleet
 
 
 def robot_counts(text: str) -> list[int]:

@@ -2,7 +2,7 @@
 router) for 0.5 s, 2 s and 10 s, in real time and in lockstep, and once more for 10 s with the
 controller restarted during the cut; per case: how soon the robot stopped, how soon the link and
 the commands came back after the heal, stale commands applied, memory kept, and whether the
-episode went on (`simhost.evaluation.partitions` says what each figure is). Prints a table;
+episode went on (`simhost.perf.partitions` says what each figure is). Prints a table;
 `--json PATH` writes every case. The figures of `docs/reliability.md`, "Partitions":
 
     python -m simhost partitions --json results/partitions.json
@@ -14,7 +14,7 @@ import argparse
 import json
 from pathlib import Path
 
-from simhost.evaluation.partitions import CASES, PartitionSettings, format_partitions, run_partitions
+from simhost.perf.partitions import CASES, PartitionSettings, format_partitions, run_partitions
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:

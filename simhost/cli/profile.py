@@ -1,6 +1,6 @@
 """`python -m simhost profile`: latency and throughput of the real two processes (pybullet body +
 controller process over Zenoh on loopback), in lockstep and in real time at 30 Hz, with where the
-round trip goes (`simhost.evaluation.profiling` says what each figure is). `--load N` runs N
+round trip goes (`simhost.perf.profiling` says what each figure is). `--load N` runs N
 CPU-burning processes meanwhile. Prints a table; `--json PATH` writes
 `{"machine": ..., "lockstep": {...}, "realtime": {...}}`.
 """
@@ -12,9 +12,7 @@ import json
 from pathlib import Path
 
 from simhost.cli.renderer_option import add_renderer_option, renderer_from
-from simhost.evaluation.profiling import MAX_SECONDS, cpu_load, format_table, process_cpu_s, run_profile
-
-__all__ = ["add_parser", "cpu_load", "process_cpu_s"]  # the last two: where deploy/ros2/bench.py found them
+from simhost.perf.profiling import MAX_SECONDS, format_table, run_profile
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:

@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from protocol.cli_errors import UsageError
-from simhost.evaluation.results_report import write_report
+from simhost.experiments.results_report import write_report
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("report", help="the results page from the bench and sweep results", description=__doc__)

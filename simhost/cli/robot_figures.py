@@ -10,7 +10,7 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
-from protocol.host_facts import machine_info
+from protocol.measurement import machine_info
 from simhost.world.drive_figures import PAPER_TABLE_1, figures_table, measure_profiles
 from simhost.world.freight import physical_top_speeds
 from simhost.world.robots import VELOCITY_PROFILES

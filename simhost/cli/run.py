@@ -21,7 +21,7 @@ from simhost.task.datasets import standard_dataset
 from simhost.task.experiment import EpisodePlan, run_episode
 from simhost.transport.launch import controller_process
 from simhost.world.occupancy import ROBOT_SHAPES
-from simhost.evaluation.trial_report import format_table, plot_trials, trial_rows
+from simhost.experiments.trial_report import format_table, plot_trials, trial_rows
 from simhost.task.episodes import episode_by_hand, sample_episodes
 from simhost.world.scene_ids import load_scene
 from simhost.world.sim_body import SimBody, SimBodySettings

@@ -1,7 +1,7 @@
 """`python -m simhost soak`: the controller and the body in real time at 30 Hz, episode after
 episode, for `--minutes`, with a report every minute (controller RSS and traced heap, step and
 round trip p50/p99, deadline misses, jitter p99, frames replaced, memory file size) and, at the
-end, whether the memory file reloads to the same checksum (`simhost.evaluation.soak`).
+end, whether the memory file reloads to the same checksum (`simhost.perf.soak`).
 `--json PATH` writes every window and the end figures; `--plot PATH` draws RSS, p99 and misses
 over time. The hour-long run of `docs/long-runs.md`:
 
@@ -16,7 +16,7 @@ from pathlib import Path
 
 from simhost.cli.renderer_option import add_renderer_option, renderer_from
 from simhost.cli.run import agent_settings_arg
-from simhost.evaluation.soak import SoakSettings, format_summary, run_soak
+from simhost.perf.soak import SoakSettings, format_summary, run_soak
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"wrote {args.json}")
     if args.plot:
-        from simhost.evaluation.soak_plot import plot_soak
+        from simhost.perf.soak_plot import plot_soak
 
         plot_soak(result, args.plot)
         if not args.quiet:

@@ -8,11 +8,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from simhost.evaluation.bench import session_line, unfinished
-from simhost.evaluation.results_log import ResultsLog, read_lines
-from simhost.evaluation.runner import run_pending
+from simhost.experiments.bench import session_line, unfinished
+from simhost.experiments.results_log import ResultsLog, read_lines
+from simhost.experiments.runner import run_pending
 from simhost.cli.run import agent_settings_arg
-from simhost.evaluation.sweep import (BIASES, GRIDS, PUBLISHED_BIAS_SIGMA, SIGMAS, a2_solved_in_bench, default_episode, grid_cells, sweep_jobs,
+from simhost.experiments.sweep import (BIASES, GRIDS, PUBLISHED_BIAS_SIGMA, SIGMAS, a2_solved_in_bench, default_episode, grid_cells, sweep_jobs,
                                      write_sweep_outputs)
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
 from simhost.cli.renderer_option import renderer_from
@@ -34,10 +34,10 @@ def _floats(text: str) -> tuple[float, ...]:
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("sweep", help="motor noise × bias robustness sweep, full model vs A2", description=__doc__)
     p.add_argument("--episode", default=None,
-                   help="episode_id in the velocity validation set (default: see simhost/evaluation/sweep.py)")
+                   help="episode_id in the velocity validation set (default: see simhost/experiments/sweep.py)")
     p.add_argument("--a2-solved-from", type=Path, default=None, metavar="BENCH",  # exclusive with --episode
                    help="choose the episode by the same rule among those A2 solved in this `bench --out`"
-                        " directory (simhost/evaluation/sweep.py says why)")
+                        " directory (simhost/experiments/sweep.py says why)")
     p.add_argument("--dataset", default=None, metavar="SET",
                    help="the standard velocity set the episode comes from (e.g. velocity_random, velocity,"
                         " velocity_house; default: the grid's, velocity_random for published, velocity for paper)")

@@ -32,6 +32,7 @@ from typing import Literal
 import numpy as np
 
 from controller.profiles import base_profile
+from simhost.world.polyline import path_length  # the p of SPL (docs/model.md)
 
 SuccessRule = Literal["stop_within", "centre_within", "end_within"]
 Outcome = Literal["success", "timeout", "aborted"]
@@ -56,16 +57,6 @@ def success_rule_for(robot: str, profile: str = "published") -> tuple[SuccessRul
     if base_profile(profile) == "published":
         return "end_within", VELOCITY_STOP_RADIUS
     return "centre_within", None
-
-
-def path_length(points: np.ndarray | Sequence[Sequence[float]]) -> float:
-    """[m] length of a polyline, points shape (N, 2) or (N, 3); 0 for fewer than 2 points."""
-    p = np.asarray(points, dtype=float)
-    if p.ndim != 2 or p.shape[1] not in (2, 3):
-        raise ValueError(f"points: expected shape (N, 2) or (N, 3), got {p.shape}")
-    if len(p) < 2:
-        return 0.0
-    return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
 
 
 def spl(success: bool, geodesic_length: float, path_length: float) -> float:

@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 import skfmm
 
-from simhost.task.metrics import path_length
+from simhost.world.polyline import path_length
 from simhost.world.scene_model import OccupancyGrid
 
 

@@ -27,7 +27,6 @@ Usage::
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -688,50 +687,3 @@ class VelocityRobot:
             sign = 1.0 if mine_is_a else -1.0  # the normal is on B, pointing towards A
             total += sign * cp[9] * np.array([cp[7][0], cp[7][1]])
         return total
-
-
-# ====================================================================== benchmark
-
-
-def render_benchmark(frames: int = 200, width: int = 64, height: int = 64, scene_id: str = "val_00",
-                     renderer: str = "tiny") -> dict[str, float]:
-    """Time camera frames and steps of both robots in one validation scene.
-
-    Returns milliseconds per call: "discrete_render", "velocity_render", "discrete_step" (one
-    forward/turn action), "velocity_step" (one control step = 4 physics steps),
-    "physics_step" (velocity_step / substeps).
-    """
-    from simhost.world.scene_ids import load_scene
-
-    scene = load_scene(scene_id)
-    out: dict[str, float] = {}
-    x0, y0, x1, y1 = scene.bounds
-    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    with World(scene, WorldSettings(renderer=renderer)) as world:
-        robot = DiscreteRobot(world)
-        robot.reset(cx, cy, 0.0)
-        t = time.perf_counter()
-        for k in range(frames):
-            robot.apply(MotorCommand(action=("forward", "left", "right")[k % 3]))
-            robot.step()
-        out["discrete_step"] = (time.perf_counter() - t) / frames * 1e3
-        t = time.perf_counter()
-        for _ in range(frames):
-            robot.render(width, height)
-            robot.apply(MotorCommand(action="left"))
-            robot.step()
-        out["discrete_render"] = (time.perf_counter() - t) / frames * 1e3 - out["discrete_step"]
-    with World(scene, WorldSettings(renderer=renderer)) as world:
-        robot_v = VelocityRobot(world)
-        robot_v.reset(cx, cy, 0.0)
-        t = time.perf_counter()
-        for k in range(frames):
-            robot_v.apply(MotorCommand(linear=0.3, angular=0.5 if (k // 30) % 2 else -0.5))
-            robot_v.step()
-        out["velocity_step"] = (time.perf_counter() - t) / frames * 1e3
-        out["physics_step"] = out["velocity_step"] / world.substeps
-        t = time.perf_counter()
-        for _ in range(frames):
-            robot_v.render(width, height)
-        out["velocity_render"] = (time.perf_counter() - t) / frames * 1e3
-    return out

@@ -9,7 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from simhost.evaluation.speed import STAGES
+from simhost.perf.speed import STAGES
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -2,7 +2,7 @@
 Zenoh clients of one router process; the router is frozen (SIGSTOP) for 0.5 s, 2 s or 10 s in
 trial 2 of a 3-trial episode and thawed, in real time and in lockstep, and once more for 10 s
 with the controller killed during the cut and a new one started on its memory file
-(`simhost.evaluation.partitions`, which also prints these figures: `simhost partitions`).
+(`simhost.perf.partitions`, which also prints these figures: `simhost partitions`).
 
 Each case is one test of about 5 s + the cut (the 10 s cases about 20 s: the cut is the point).
 Bounds are the issue's targets where they are wide of what was measured (link back ≈ 5 ms after
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from simhost.evaluation.partitions import CASES, PartitionCase, PartitionSettings, measure, run_episode_through_router
+from simhost.perf.partitions import CASES, PartitionCase, PartitionSettings, measure, run_episode_through_router
 
 SETTINGS = PartitionSettings()
 LEASE_S = 1.0  # a cut longer than this makes each side see the other vanish

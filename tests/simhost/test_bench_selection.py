@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from simhost.evaluation.bench import first_per_scene, select_episodes
+from simhost.experiments.bench import first_per_scene, select_episodes
 from simhost.task.datasets import standard_dataset
 
 
@@ -29,7 +29,7 @@ def test_robots_alternate_so_a_run_stopped_early_has_both() -> None:
 
 
 def test_agent_settings_reach_every_run_and_the_variants_own_win() -> None:
-    from simhost.evaluation.jobs import bench_runs
+    from simhost.experiments.jobs import bench_runs
 
     runs = {r.name: r.agent for r in bench_runs(20, {"phi_lowpass": 0.95, "variant": "A1", "consolidation": "revert"})}
     # (the command line refuses variant; bench_runs still lets the run's own win)
@@ -39,7 +39,7 @@ def test_agent_settings_reach_every_run_and_the_variants_own_win() -> None:
 
 
 def test_the_full_run_consolidates_as_the_profile_says() -> None:
-    from simhost.evaluation.jobs import bench_runs
+    from simhost.experiments.jobs import bench_runs
 
     discrete = {r.name: r for r in bench_runs(20, {}, "discrete")}
     assert list(discrete) == ["A1", "A2", "full", "OL"] and "consolidation" not in discrete["full"].agent

@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from simhost.evaluation.conformance import conformance_jobs, load_reference, markdown, summarise
+from simhost.experiments.conformance import conformance_jobs, load_reference, markdown, summarise
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "docs" / "results-data" / "conformance"

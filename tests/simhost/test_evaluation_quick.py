@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from simhost.evaluation.summary import VARIANTS
+from simhost.experiments.summary import VARIANTS
 
 ROOT = Path(__file__).resolve().parents[2]
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(400)]

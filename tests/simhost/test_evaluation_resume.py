@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from simhost.evaluation.jobs import EpisodeJob, JobResult, RunSpec, job_from_dict, job_to_dict
-from simhost.evaluation.results_log import ResultsLog, read_failures, read_lines, read_sessions
-from simhost.evaluation.runner import run_pending
-from simhost.evaluation.workers import EXIT_INJECTED, PoolSettings
+from simhost.experiments.jobs import EpisodeJob, JobResult, RunSpec, job_from_dict, job_to_dict
+from simhost.experiments.results_log import ResultsLog, read_failures, read_lines, read_sessions
+from simhost.experiments.runner import run_pending
+from simhost.experiments.workers import EXIT_INJECTED, PoolSettings
 
 RUNS = (RunSpec("A2", {"variant": "A2"}, 1, False), RunSpec("full", {"variant": "full"}, 2, False))
 SETTINGS = {"kind": "test", "frames": 40}

@@ -12,9 +12,9 @@ from types import SimpleNamespace
 import pytest
 
 from simhost.task.experiment import learnt_index
-from simhost.evaluation.summary import (VARIANTS, best_spl_index, bench_summary, csv_table, episode_summaries,
+from simhost.experiments.summary import (VARIANTS, best_spl_index, bench_summary, csv_table, episode_summaries,
                              learning_trials, load_paper, markdown_tables, sweep_markdown, sweep_summary)
-from simhost.evaluation.sweep import default_episode
+from simhost.experiments.sweep import default_episode
 
 
 def run_lines(key: str, robot: str, variant: str, spls: list[float], collisions: list[int],
@@ -150,7 +150,7 @@ def test_sweep_episode_rule_uses_geometry_only() -> None:
 
 
 def test_a2_solved_reads_only_the_velocity_a2_successes_of_a_bench() -> None:
-    from simhost.evaluation.sweep import a2_solved_episodes
+    from simhost.experiments.sweep import a2_solved_episodes
 
     def line(episode, variant="A2", success=True, robot="velocity", kind="bench"):
         return {"kind": kind, "episode": episode, "variant": variant, "success": success, "robot": robot}

@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
-from simhost.evaluation.jobs import DEFAULT_IMAGE_SIZE, RunSpec, job_from_episode, make_body, trial_line
-from simhost.evaluation.results_log import ResultsLog
+from simhost.experiments.jobs import DEFAULT_IMAGE_SIZE, RunSpec, job_from_episode, make_body, trial_line
+from simhost.experiments.results_log import ResultsLog
 from simhost.task.datasets import standard_dataset
 from simhost.task.trial import TrialRecord, TrialSpec
 from protocol.cli_errors import UsageError

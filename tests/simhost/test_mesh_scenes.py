@@ -64,7 +64,7 @@ def test_both_cameras_draw_the_mesh_in_the_same_place(meshes, suffix: str) -> No
 
 
 def test_top_down_picture_draws_the_mesh_occupancy(meshes, tmp_path) -> None:
-    from simhost.evaluation.trial_report import plot_trials
+    from simhost.experiments.trial_report import plot_trials
 
     scene = load_scene(str(meshes[".obj"]))
     grid = mesh_occupancy(scene, 1.5, resolution=0.1)

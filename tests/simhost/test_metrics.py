@@ -4,6 +4,7 @@ import math
 
 import pytest
 
+from simhost.world.polyline import path_length
 from simhost.task.metrics import (
     TrialMonitor,
     TrialResult,
@@ -11,7 +12,6 @@ from simhost.task.metrics import (
     is_success,
     mean_collisions,
     mean_spl,
-    path_length,
     spl,
     success_rate,
     summarize,

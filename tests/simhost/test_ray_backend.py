@@ -54,9 +54,9 @@ def test_a_task_whose_ray_worker_died_is_submitted_again_and_then_reported(tmp_p
     a failed attempt, the job is submitted again up to max_attempts, results go to on_done."""
     import ray as real_ray
 
-    from simhost.evaluation.jobs import EpisodeJob, JobResult, RunSpec
-    from simhost.evaluation.ray_backend import RayPool
-    from simhost.evaluation.workers import PoolSettings
+    from simhost.experiments.jobs import EpisodeJob, JobResult, RunSpec
+    from simhost.experiments.ray_backend import RayPool
+    from simhost.experiments.workers import PoolSettings
 
     class FakeRay:
         exceptions = real_ray.exceptions

@@ -1,4 +1,4 @@
-"""simhost/evaluation/realtime_meter.py on made-up events: which window a tick, a round trip and
+"""simhost/perf/realtime_meter.py on made-up events: which window a tick, a round trip and
 a trial's time fall in, misses, partial windows, and the overall figures."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import time
 import msgpack
 import pytest
 
-from simhost.evaluation.realtime_meter import RealtimeMeter, seq_of
+from simhost.perf.realtime_meter import RealtimeMeter, seq_of
 from simhost.task.trial import TrialRecord, TrialSpec
 
 PERIOD = 1 / 30

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from simhost.evaluation.results_report import _full_set_estimate
+from simhost.experiments.results_report import _full_set_estimate
 
 
 def test_full_set_estimate_scales_each_robots_mean_episode_by_the_runs_rate() -> None:

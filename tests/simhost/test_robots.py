@@ -12,10 +12,10 @@ from simhost.world.robots import (
     VelocityRobot,
     VelocitySettings,
     perturb_command,
-    render_benchmark,
     velocity_profile,
     wrap_angle,
 )
+from simhost.perf.render import render_benchmark
 from simhost.world.drive_figures import drive as _drive
 from simhost.world.scene_model import Box, Cylinder, Texture
 from simhost.world.scenes import designed_scene

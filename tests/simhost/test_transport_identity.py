@@ -12,11 +12,11 @@ from pathlib import Path
 
 import pytest
 
-from simhost.evaluation.jobs import RunSpec, job_from_episode
-from simhost.evaluation.links import run_job_in_process
-from simhost.evaluation.results_log import ResultsLog, read_lines, read_paths
-from simhost.evaluation.runner import run_pending
-from simhost.evaluation.workers import PoolSettings
+from simhost.experiments.jobs import RunSpec, job_from_episode
+from simhost.experiments.links import run_job_in_process
+from simhost.experiments.results_log import ResultsLog, read_lines, read_paths
+from simhost.experiments.runner import run_pending
+from simhost.experiments.workers import PoolSettings
 from simhost.task.datasets import standard_dataset
 
 WALL_CLOCK = {"wall_s"}  # [s] the only field of a trial line that depends on the machine

@@ -1,5 +1,5 @@
 """`simhost conformance --robot velocity`: the velocity full model by trial against the authors'
-iGibson agent (simhost/evaluation/velocity_conformance.py): the jobs, the by-trial summary and its
+iGibson agent (simhost/experiments/velocity_conformance.py): the jobs, the by-trial summary and its
 checks, and the real model on a subset of the reference's episodes inside the targets."""
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from simhost.evaluation import velocity_conformance as vc
-from simhost.evaluation.runner import run_pending
-from simhost.evaluation.results_log import ResultsLog, read_lines
-from simhost.evaluation.workers import PoolSettings
+from simhost.experiments import velocity_conformance as vc
+from simhost.experiments.runner import run_pending
+from simhost.experiments.results_log import ResultsLog, read_lines
+from simhost.experiments.workers import PoolSettings
 
 ROOT = Path(__file__).resolve().parents[2]
 COMMITTED = ROOT / "docs" / "results-data" / "conformance_velocity"

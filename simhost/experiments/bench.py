@@ -10,9 +10,9 @@ from collections import Counter
 from pathlib import Path
 
 from protocol.cli_errors import UsageError
-from simhost.evaluation.results_log import read_failures, read_paths, read_sessions
-from simhost.evaluation.runner import RunStats
-from simhost.evaluation.summary import bench_summary, csv_table, episode_summaries, learning_trials, load_paper, markdown_tables
+from simhost.experiments.results_log import read_failures, read_paths, read_sessions
+from simhost.experiments.runner import RunStats
+from simhost.experiments.summary import bench_summary, csv_table, episode_summaries, learning_trials, load_paper, markdown_tables
 from simhost.task.datasets import read_episode_file
 
 
@@ -51,7 +51,7 @@ def select_episodes(robot: str, episodes_file: Path | None, limit: int | None, p
 
 def write_bench_outputs(out: Path, lines: list[dict], paper_path: Path | None, json_path: Path | None) -> dict:
     """Summary files and figures of the bench lines in `out`; returns the summary."""
-    from simhost.evaluation.figures import plot_episode, plot_fig3, plot_learning_trials
+    from simhost.experiments.figures import plot_episode, plot_fig3, plot_learning_trials
 
     paper = load_paper(paper_path)
     summary = bench_summary(lines)

@@ -43,11 +43,11 @@ from pathlib import Path
 import zenoh
 
 from protocol.codec import decode
-from protocol.host_facts import machine_info
+from protocol.measurement import machine_info
 from protocol.messages import Command, EpisodeStart, TrialStart
 from protocol.transport import free_tcp_endpoint
-from simhost.evaluation.realtime_meter import seq_of
-from simhost.evaluation.soak import reload_checksum
+from simhost.perf.realtime_meter import seq_of
+from simhost.perf.soak import reload_checksum
 from simhost.task.experiment import EpisodePlan, run_episode
 from simhost.task.recovery import ResumeAfterLinkLoss
 from simhost.task.trial import Sensed, TrialRecord

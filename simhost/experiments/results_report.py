@@ -9,9 +9,9 @@ import os
 import time
 from pathlib import Path
 
-from protocol.host_facts import machine_info
-from simhost.evaluation.results_log import read_failures, read_lines, read_paths, read_sessions
-from simhost.evaluation.summary import (PAPER_TABLE, VARIANTS, bench_summary, episode_summaries, learning_trials,
+from protocol.measurement import machine_info
+from simhost.experiments.results_log import read_failures, read_lines, read_paths, read_sessions
+from simhost.experiments.summary import (PAPER_TABLE, VARIANTS, bench_summary, episode_summaries, learning_trials,
                                         load_paper, markdown_tables, sweep_markdown, sweep_summary)
 
 
@@ -93,7 +93,7 @@ def _rel(path: Path, start: Path) -> str:
 
 def bench_section(bench: Path, figures: Path, docs: Path, paper: dict | None, prefix: str = "") -> list[str]:
     """The section of one bench directory; `prefix` names its figures apart from another's."""
-    from simhost.evaluation.figures import plot_episode, plot_fig3, plot_learning_trials
+    from simhost.experiments.figures import plot_episode, plot_fig3, plot_learning_trials
 
     lines = read_lines(bench / "trials.jsonl")
     lines = [line for line in lines if line.get("kind") == "bench"]
@@ -224,7 +224,7 @@ def _note(settings: dict) -> list[str]:
 
 
 def sweep_section(sweep: Path, figures: Path, docs: Path, prefix: str = "") -> list[str]:
-    from simhost.evaluation.figures import plot_sweep
+    from simhost.experiments.figures import plot_sweep
 
     lines = [line for line in read_lines(sweep / "trials.jsonl") if line.get("kind") == "sweep"]
     if not lines:
@@ -237,7 +237,7 @@ def sweep_section(sweep: Path, figures: Path, docs: Path, prefix: str = "") -> l
     if settings["trials"] < 20 or settings["frames"] < 500:
         md += [f"**A reduced run** ({settings['trials']} trials of at most {settings['frames']} frames per cell).", ""]
     rule = settings.get("episode_rule", "geometry")
-    why = "given on the command line" if rule == "given" else f"chosen by {rule} (`simhost/evaluation/sweep.py` says why)"
+    why = "given on the command line" if rule == "given" else f"chosen by {rule} (`simhost/experiments/sweep.py` says why)"
     grid = settings.get("grid", "paper")
     how = ("the authors' grid (V12): noise σ on both motor channels, bias on the angular one; SPL with the"
            " straight-line distance" if grid == "published" else
@@ -259,7 +259,7 @@ def sweep_section(sweep: Path, figures: Path, docs: Path, prefix: str = "") -> l
 def conformance_section(groups: list[list[Path]]) -> list[str]:
     """The full model against the authors' agents (`simhost conformance`): one table set for each
     group of result directories (a group: runs of the same robot and settings, e.g. two seed sets)."""
-    from simhost.evaluation.conformance_runs import read_runs, tables
+    from simhost.experiments.conformance_runs import read_runs, tables
 
     md = ["## The full model against the authors' own agents", "",
           "`python -m simhost conformance` (docs/model.md §10): on the discrete robot, trial 1 of the 43 episodes the"

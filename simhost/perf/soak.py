@@ -28,11 +28,10 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from protocol.host_facts import machine_info
 from protocol.messages import EpisodeStart
 from protocol.transport import ZenohSettings, free_tcp_endpoint
-from simhost.evaluation.profiling import process_cpu_s, process_rss_mb
-from simhost.evaluation.realtime_meter import RealtimeMeter
+from protocol.measurement import machine_info, process_cpu_s, rss_bytes
+from simhost.perf.realtime_meter import RealtimeMeter
 from simhost.task.datasets import standard_dataset
 from simhost.task.episodes import Episode
 from simhost.task.experiment import EpisodePlan, run_episode
@@ -165,7 +164,7 @@ def run_soak(s: SoakSettings, progress: bool = True, log: logging.Logger | None 
 
         def sample() -> dict:
             h = read_health(health) or {}
-            return {"controller_rss_mb": process_rss_mb(proc.pid),
+            return {"controller_rss_mb": round(rss_bytes(proc.pid) / 2**20, 1),
                     "controller_traced_mb": None if h.get("traced_bytes") is None else round(h["traced_bytes"] / 2**20, 3),
                     "memory_file_bytes": memory.stat().st_size if memory.exists() else 0,
                     "controller_cpu_s": process_cpu_s(proc.pid), "body_cpu_s": process_cpu_s()}

@@ -32,7 +32,7 @@ import numpy as np
 from protocol.codec import decode
 from protocol.errors import ProtocolError
 from protocol.messages import Telemetry, TrialStart
-from simhost.evaluation.profiling import percentiles
+from protocol.measurement import percentiles
 from simhost.task.trial import TrialRecord
 
 Sample = Callable[[], dict]  # the processes' figures at a window's close (RSS, CPU seconds, ...)
@@ -219,7 +219,7 @@ class RealtimeMeter:
             "ticks_per_s_in_trials": round(ticks / w.trial_s, 2) if w.trial_s > 0 else None,
             "trial_seconds": round(w.trial_s, 3),
             "deadline_misses": w.late_ticks,
-            "jitter_ms_p99": _p99(w.lateness_ms),
+            "jitter_ms_p99": percentiles(w.lateness_ms)["p99"],
             "rtt_ms": percentiles(w.rtt_ms),
             "step_us": percentiles(w.step_us, digits=0),
             "frames_sent": w.frames_sent,
@@ -255,7 +255,7 @@ class RealtimeMeter:
             "ticks_per_s_in_trials": round(t["ticks"] / in_trials, 2) if in_trials > 0 else None,
             "deadline_misses": t["late_ticks"],
             "miss_fraction": round(t["late_ticks"] / t["ticks"], 6) if t["ticks"] else None,
-            "jitter_ms_p99": _p99(self._all["lateness_ms"]),
+            "jitter_ms_p99": percentiles(self._all["lateness_ms"])["p99"],
             "rtt_ms": percentiles(self._all["rtt_ms"]),
             "step_us": percentiles(self._all["step_us"], digits=0),
             "frames_sent": t["frames_sent"],
@@ -266,10 +266,6 @@ class RealtimeMeter:
             "stale_commands": t["stale_commands"],
             "trials": t["trials"],
         }
-
-
-def _p99(values) -> float | None:
-    return round(float(np.percentile(np.asarray(values, dtype=np.float64), 99)), 3) if len(values) else None
 
 
 def _sample_figures(before: dict | None, now: dict) -> dict:

@@ -1,6 +1,6 @@
 """Lockstep frames/s with and without the live view, on this machine:
 
-    python -m simhost.viz.bench_live [--frames 1500] [--repeats 3] [--robot discrete] [--json out.json]
+    python -m simhost.perf.live_view [--frames 1500] [--repeats 3] [--robot discrete] [--json out.json]
 
 Each measurement is one trial of `--frames` lockstep frames (an unreachable goal, so every frame
 is measured) between the pybullet body and the controller process; "live" adds the live view
@@ -25,9 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from protocol.host_facts import machine_info
+from protocol.measurement import machine_info, percentiles
 from protocol.transport import ZenohSettings, free_tcp_endpoint
-from simhost.cli.bench_speed import stats_ms
 from simhost.task.experiment import EpisodePlan, run_episode
 from simhost.transport.body_link import BodyLink, LinkSettings
 from simhost.transport.launch import ROOT, controller_process, module_process
@@ -78,7 +77,7 @@ def measure(scene, robot: str, frames: int, live: bool, logs: Path) -> dict:
             out, _ = viewer.communicate(timeout=20)
             received = json.loads(out.strip().splitlines()[-1])["counts"] if out.strip() else {}
     per_frame = np.diff(np.asarray(record.stamps)).tolist()
-    return {"live": live, "frames": record.frames, "fps": record.frames / wall, "frame": stats_ms(per_frame),
+    return {"live": live, "frames": record.frames, "fps": record.frames / wall, "frame": percentiles(per_frame, scale=1e3, unit="_ms"),
             "viewer_received": received, "cpu_s": cpu}
 
 
@@ -109,7 +108,7 @@ def _cpu_seconds(procs: dict) -> dict[str, float]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m simhost.viz.bench_live", description=__doc__,
+    p = argparse.ArgumentParser(prog="python -m simhost.perf.live_view", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scene", default="val_00")
     p.add_argument("--robot", choices=("discrete", "velocity"), default="discrete")

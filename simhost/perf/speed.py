@@ -36,7 +36,7 @@ import numpy as np
 
 from protocol.messages import Command, EpisodeStart
 from protocol.transport import ZenohSettings, free_tcp_endpoint
-from simhost.evaluation.profiling import process_cpu_s
+from protocol.measurement import percentiles, process_cpu_s
 from simhost.task.experiment import EpisodePlan, run_episode
 from simhost.task.trial import TrialSpec, run_trial
 from simhost.transport.body_link import BodyLink, LinkSettings
@@ -51,13 +51,9 @@ STAGES = ("render", "sense_other", "physics", "codec", "controller_step", "sessi
 WARMUP_FRAMES = 50
 
 
-def stats_ms(samples_s: list[float]) -> dict[str, float]:
-    """p50, p99 and mean [ms] of durations in seconds."""
-    a = np.asarray(samples_s, dtype=np.float64) * 1e3
-    if a.size == 0:
-        return {"p50_ms": math.nan, "p99_ms": math.nan, "mean_ms": math.nan, "n": 0}
-    return {"p50_ms": round(float(np.median(a)), 3), "p99_ms": round(float(np.percentile(a, 99)), 3),
-            "mean_ms": round(float(a.mean()), 3), "n": int(a.size)}
+def stats_ms(samples_s: list[float]) -> dict[str, float | int | None]:
+    """p50, p99, mean and max [ms] of durations in seconds (`protocol.measurement.percentiles`)."""
+    return percentiles(samples_s, scale=1e3, unit="_ms")
 
 
 def demo_command(robot: str, n: int) -> Command:

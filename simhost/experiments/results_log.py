@@ -24,9 +24,9 @@ from collections import defaultdict
 from pathlib import Path
 
 from protocol.cli_errors import UsageError
-from simhost.evaluation.jobs import JobResult
+from simhost.experiments.jobs import JobResult
 
-log = logging.getLogger("simhost.evaluation.results_log")
+log = logging.getLogger("simhost.experiments.results_log")
 
 
 def _safe_name(key: str) -> str:

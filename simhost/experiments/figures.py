@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from simhost.evaluation.summary import VARIANTS, EpisodeSummary
+from simhost.experiments.summary import VARIANTS, EpisodeSummary
 
 
 def _plt():
@@ -93,7 +93,7 @@ def plot_episode(stored: dict, path: Path, run_name: str | None = None, title: s
     if run_name is None:
         run_name = "full" if "full" in stored["runs"] else "OL"
     from simhost.world.occupancy import ROBOT_SHAPES
-    from simhost.evaluation.trial_report import plot_trials
+    from simhost.experiments.trial_report import plot_trials
     from simhost.world.scene_ids import load_scene
     from simhost.task.trial import TrialRecord, TrialSpec
 

@@ -33,7 +33,7 @@ import numpy as np
 
 from protocol.codec import decode
 from protocol.errors import ProtocolError
-from protocol.host_facts import machine_info
+from protocol.measurement import machine_info, percentiles, process_cpu_s, rss_bytes
 from protocol.messages import Command, EpisodeStart, Frame, Telemetry, TrialStart
 from protocol.transport import ZenohSettings, free_tcp_endpoint
 from simhost.transport.body_link import BodyLink, LinkSettings
@@ -49,41 +49,6 @@ LOCKSTEP_TRIAL_FRAMES = 150  # [frames] lockstep runs trials of this length unti
 MAX_SECONDS = 20.0  # [s] per mode: the whole profile stays under a minute
 
 BURN = "import sys, time\nend = time.monotonic() + float(sys.argv[1])\nwhile time.monotonic() < end:\n    pass\n"
-
-
-# --- measurement helpers -----------------------------------------------------------------------
-
-
-def percentiles(values, scale: float = 1.0, digits: int = 3) -> dict[str, float | None]:
-    a = np.asarray(values, dtype=np.float64) * scale
-    if a.size == 0:
-        return {"p50": None, "p99": None, "n": 0}
-    return {"p50": round(float(np.median(a)), digits), "p99": round(float(np.percentile(a, 99)), digits),
-            "n": int(a.size)}
-
-
-def process_cpu_s(pid: int | None = None) -> float:
-    """CPU time (user + system) of a process [s], from /proc (Linux); this process when pid is None."""
-    if pid is None:
-        t = os.times()
-        return t.user + t.system
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            parts = f.read().rsplit(")", 1)[1].split()
-        return (int(parts[11]) + int(parts[12])) / os.sysconf("SC_CLK_TCK")
-    except (OSError, IndexError, ValueError):
-        return math.nan
-
-
-def process_rss_mb(pid: int) -> float:
-    try:
-        with open(f"/proc/{pid}/status") as f:
-            for line in f:
-                if line.startswith("VmRSS:"):
-                    return round(int(line.split()[1]) / 1024, 1)
-    except OSError:
-        pass
-    return math.nan
 
 
 @contextmanager
@@ -212,7 +177,7 @@ def profile_mode(mode: str, body: SimBody, start, goal, seconds: float, robot_id
             records.append(run_trial(link, body, spec(1, int(round(seconds * RATE_HZ)))))
         wall = time.monotonic() - t0
         cpu1, body_cpu1 = process_cpu_s(proc.pid), process_cpu_s()
-        rss = process_rss_mb(proc.pid)
+        rss = round(rss_bytes(proc.pid) / 2**20, 1)
         time.sleep(0.1)  # the last telemetry
         telemetry_sub.undeclare()
     frames = sum(r.frames for r in records)
@@ -232,7 +197,7 @@ def profile_mode(mode: str, body: SimBody, start, goal, seconds: float, robot_id
         record = records[0]
         lateness = record.tick_jitter_ms[WARMUP_FRAMES:]
         out["deadline_misses"] = record.late_ticks
-        out["jitter_ms_p99"] = round(float(np.percentile(np.abs(lateness), 99)), 3) if lateness else None
+        out["jitter_ms_p99"] = percentiles(np.abs(lateness))["p99"]
         out["deadman_stops"] = record.deadman_stops
     return out
 

@@ -20,7 +20,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator, Literal
 
-from simhost.evaluation.jobs import EpisodeJob, JobResult, run_job
+from simhost.experiments.jobs import EpisodeJob, JobResult, run_job
 from simhost.task.trial import Link
 
 Transport = Literal["inproc", "zenoh"]

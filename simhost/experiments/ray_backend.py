@@ -27,10 +27,10 @@ import os
 import traceback
 from typing import Callable, Iterable
 
-from simhost.evaluation.jobs import EpisodeJob, JobResult, job_from_dict, job_to_dict
-from simhost.evaluation.workers import PoolSettings
+from simhost.experiments.jobs import EpisodeJob, JobResult, job_from_dict, job_to_dict
+from simhost.experiments.workers import PoolSettings
 
-log = logging.getLogger("simhost.evaluation.ray_backend")
+log = logging.getLogger("simhost.experiments.ray_backend")
 
 LOOPBACK_ENV = {"RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",  # single node: servers on 127.0.0.1 only
                 "RAY_USAGE_STATS_ENABLED": "0"}  # no usage report leaves the machine
@@ -38,8 +38,8 @@ LOOPBACK_ENV = {"RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",  # single node: server
 
 def run_job_task(job: dict, transport: str, timeout_s: float) -> tuple[str, object]:
     """The body of one Ray task: ("done", JobResult) or ("failed", reason)."""
-    from simhost.evaluation.jobs import JobFailed, run_job
-    from simhost.evaluation.links import open_link
+    from simhost.experiments.jobs import JobFailed, run_job
+    from simhost.experiments.links import open_link
 
     episode = job_from_dict(job)
     robot_id = f"ray{os.getpid()}"

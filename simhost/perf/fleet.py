@@ -28,9 +28,8 @@ from contextlib import ExitStack
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from protocol.host_facts import machine_info
+from protocol.measurement import machine_info, process_cpu_s
 from protocol.transport import free_tcp_endpoint
-from simhost.evaluation.profiling import process_cpu_s
 from simhost.transport.launch import module_process
 from simhost.transport.router import router_process
 

@@ -24,9 +24,9 @@ import json
 import math
 from pathlib import Path
 
-from simhost.evaluation.jobs import EpisodeJob, job_from_episode, sweep_runs
-from simhost.evaluation.results_log import read_lines
-from simhost.evaluation.summary import sweep_csv, sweep_markdown, sweep_summary
+from simhost.experiments.jobs import EpisodeJob, job_from_episode, sweep_runs
+from simhost.experiments.results_log import read_lines
+from simhost.experiments.summary import sweep_csv, sweep_markdown, sweep_summary
 
 SIGMAS = (0.0, 0.05, 0.1, 0.5, 1.0)  # σ_ω of n_ω ~ Lognormal(0, σ_ω²)
 BIASES = (-0.5, -0.3, -0.1, 0.0, 0.1, 0.3, 0.5)  # b_ω
@@ -111,7 +111,7 @@ def a2_solved_in_bench(bench: Path, frames: int) -> set[str]:
 
 def write_sweep_outputs(out: Path, lines: list[dict], title: str) -> list[dict]:
     """sweep.md, sweep.csv, sweep.json and the Fig. 5-like picture of the sweep lines in `out`."""
-    from simhost.evaluation.figures import plot_sweep
+    from simhost.experiments.figures import plot_sweep
 
     rows = sweep_summary(lines)
     (out / "sweep.json").write_text(json.dumps(rows, indent=1))

@@ -27,8 +27,8 @@ import statistics
 from dataclasses import dataclass
 from pathlib import Path
 
-from simhost.evaluation.conformance import trial_figures
-from simhost.evaluation.jobs import EpisodeJob, RunSpec, job_from_episode
+from simhost.experiments.conformance import trial_figures
+from simhost.experiments.jobs import EpisodeJob, RunSpec, job_from_episode
 from simhost.task.datasets import DATA_DIR, standard_dataset
 
 REFERENCE_PATH = DATA_DIR / "authors_velocity_full_closedloop.json"

@@ -27,10 +27,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
 
-from simhost.evaluation.jobs import DEFAULT_IMAGE_SIZE, EpisodeJob, JobResult, job_from_dict, job_to_dict
-from simhost.evaluation.links import check_transport
+from simhost.experiments.jobs import DEFAULT_IMAGE_SIZE, EpisodeJob, JobResult, job_from_dict, job_to_dict
+from simhost.experiments.links import check_transport
 
-log = logging.getLogger("simhost.evaluation.workers")
+log = logging.getLogger("simhost.experiments.workers")
 
 EXIT_INJECTED = 70  # exit status of a worker killed by fault injection (tests)
 
@@ -61,8 +61,8 @@ class PoolSettings:
 def _worker_main(index: int, generation: int, tasks, results, log_dir: str, die_on: frozenset[str],
                  transport: str = "inproc") -> None:
     """Entry point of a worker process (spawned)."""
-    from simhost.evaluation.jobs import JobFailed, run_job
-    from simhost.evaluation.links import open_link
+    from simhost.experiments.jobs import JobFailed, run_job
+    from simhost.experiments.links import open_link
 
     logging.basicConfig(level=logging.WARNING, filename=os.path.join(log_dir, f"worker{index}-{generation}.log"),
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")

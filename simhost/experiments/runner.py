@@ -14,12 +14,12 @@ from dataclasses import dataclass, field, replace
 
 from tqdm import tqdm
 
-from simhost.evaluation.jobs import EpisodeJob, JobResult
-from protocol.host_facts import machine_info
-from simhost.evaluation.results_log import ResultsLog
-from simhost.evaluation.workers import PoolSettings, WorkerPool
+from simhost.experiments.jobs import EpisodeJob, JobResult
+from protocol.measurement import machine_info
+from simhost.experiments.results_log import ResultsLog
+from simhost.experiments.workers import PoolSettings, WorkerPool
 
-log = logging.getLogger("simhost.evaluation.runner")
+log = logging.getLogger("simhost.experiments.runner")
 
 
 @dataclass
@@ -77,7 +77,7 @@ def run_pending(jobs: list[EpisodeJob], results: ResultsLog, pool: PoolSettings,
 
     if todo:
         if backend == "ray":
-            from simhost.evaluation.ray_backend import RayPool
+            from simhost.experiments.ray_backend import RayPool
 
             executor: WorkerPool | RayPool = RayPool(pool, address)
         else:

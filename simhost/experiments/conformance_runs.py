@@ -8,9 +8,9 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from simhost.evaluation import conformance, velocity_conformance
-from simhost.evaluation.jobs import DEFAULT_IMAGE_SIZE
-from simhost.evaluation.results_log import read_lines
+from simhost.experiments import conformance, velocity_conformance
+from simhost.experiments.jobs import DEFAULT_IMAGE_SIZE
+from simhost.experiments.results_log import read_lines
 
 
 class ConformanceRunsError(ValueError):

@@ -19,7 +19,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from protocol.cli_errors import UsageError
-from protocol.host_facts import machine_info
+from protocol.measurement import machine_info
 from simhost.transport.launch import ROOT
 
 WALL_CLOCK = {"wall_s"}

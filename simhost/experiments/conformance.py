@@ -28,7 +28,7 @@ import math
 import statistics
 from pathlib import Path
 
-from simhost.evaluation.jobs import EpisodeJob, RunSpec, job_from_episode
+from simhost.experiments.jobs import EpisodeJob, RunSpec, job_from_episode
 from simhost.task.datasets import DATA_DIR, standard_dataset
 from simhost.task.episodes import Episode
 from simhost.task.experiment import learnt_position

@@ -211,7 +211,7 @@ def run_job(link: Link, job: EpisodeJob, log: logging.Logger | None = None,
             on_trial: Callable[[TrialRecord], None] | None = None, timeout_s: float | None = None) -> JobResult:
     """Run every run of `job` over `link`; JobFailed when the link to the controller fails, or
     when a trial ends more than `timeout_s` [s] after the job started."""
-    log = log or logging.getLogger("simhost.evaluation.jobs")
+    log = log or logging.getLogger("simhost.experiments.jobs")
     lines: list[dict] = []
     paths: dict[str, list] = {}
     frames, wall = 0, 0.0
