@@ -16,13 +16,13 @@ from controller.health import HealthReporter
 from controller.live_view import LiveViewError, live_view, loopback_endpoint
 from controller.node import ControllerNode, NodeSettings
 from controller.settings import AgentSettings
-from protocol.cli_errors import OneLineParser, UsageError, add_debug_option, run_main
+from protocol.cli_errors import OneLineParser, UsageError, add_debug_option, add_renamed_option, run_main
 from protocol.transport import ZenohSettings
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = OneLineParser(prog="python -m controller", description=__doc__)
-    p.add_argument("--robot", default="robot0", help="robot id; keys live under mbcx/<robot>/")
+    add_renamed_option(p, "--robot-id", "--robot", default="robot0", help="robot id; keys live under mbcx/<robot>/")
     p.add_argument("--timing", choices=("lockstep", "realtime"), default="lockstep")
     p.add_argument("--rate", type=float, default=30.0, help="[Hz] real time: most frames answered per second")
     p.add_argument("--listen", action="append", default=None,
@@ -60,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
             connect=tuple(args.connect), config_file=args.zenoh_config, allow_remote=args.allow_remote,
         )
         settings = NodeSettings(
-            robot=args.robot, timing=args.timing, rate_hz=args.rate, zenoh=zenoh_settings,
+            robot=args.robot_id, timing=args.timing, rate_hz=args.rate, zenoh=zenoh_settings,
             memory_path=args.memory, agent=AgentSettings.from_mapping(json.loads(args.agent)),
             telemetry=not args.no_telemetry,
         )
@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
             if args.no_telemetry:
                 raise UsageError("--live shows the MB's telemetry: drop --no-telemetry")
             try:
-                stack.enter_context(live_view(loopback_endpoint(zenoh_settings.listen), args.robot, args.live_port))
+                stack.enter_context(live_view(loopback_endpoint(zenoh_settings.listen), args.robot_id, args.live_port))
             except LiveViewError as exc:
                 raise UsageError(str(exc)) from None
         node = ControllerNode(settings)

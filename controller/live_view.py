@@ -41,7 +41,7 @@ def live_view_command(endpoint: str, robot: str, port: int) -> list[str]:
     """The child's command line; LiveViewError naming the missing extra when it cannot run."""
     if not (_installed("foxglove") and _installed(LIVE_MODULE)):
         raise LiveViewError(MISSING)
-    return [sys.executable, "-m", LIVE_MODULE, "--connect", endpoint, "--robot", robot, "--port", str(port)]
+    return [sys.executable, "-m", LIVE_MODULE, "--connect", endpoint, "--robot-id", robot, "--port", str(port)]
 
 
 def _installed(module: str) -> bool:

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from protocol.cli_errors import OneLineParser, add_debug_option, run_main
+from protocol.cli_errors import OneLineParser, add_debug_option, add_renamed_option, run_main
 from protocol.messages import Collision, Command, EpisodeStart, TrialEnd, TrialStart
 from protocol.robot_link import Capture, RealtimeResult, RobotLink, RobotLinkSettings, run_realtime_trial
 from protocol.transport import ZenohSettings
@@ -245,7 +245,7 @@ def run_episode(link: RobotLink, robot: DiffDriveRobot, goal: tuple[float, float
 def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> int:
     p = OneLineParser(prog="robot_adapter.py", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--robot", default="robot0", help="robot id: keys under mbcx/<robot>/")
+    add_renamed_option(p, "--robot-id", "--robot", default="robot0", help="robot id: keys under mbcx/<robot>/")
     p.add_argument("--connect", action="append", default=None, help="controller endpoint (default tcp/127.0.0.1:7447)")
     p.add_argument("--listen", action="append", default=[])
     p.add_argument("--zenoh-config", default=None, help="a json5 Zenoh config (see deploy/zenoh/)")
@@ -273,11 +273,11 @@ def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> 
     robot = DiffDriveRobot(settings, camera, odometry, Bumpers(), motors)
     try:
         with ExitStack() as stack:
-            link = stack.enter_context(RobotLink(RobotLinkSettings(robot=args.robot, zenoh=zenoh)))
+            link = stack.enter_context(RobotLink(RobotLinkSettings(robot=args.robot_id, zenoh=zenoh)))
             if args.record:
                 from protocol.recording import McapRecorder
 
-                recorder = stack.enter_context(McapRecorder(args.record, args.robot, {"body": "robot_adapter",
+                recorder = stack.enter_context(McapRecorder(args.record, args.robot_id, {"body": "robot_adapter",
                                                                                       "timing": "realtime",
                                                                                       "motor": "velocity"}))
                 link.taps.append(recorder.tap)

@@ -30,7 +30,7 @@ from typing import Any
 import foxglove
 import foxglove.channels
 
-from protocol.cli_errors import OneLineParser, add_debug_option, run_main
+from protocol.cli_errors import OneLineParser, add_debug_option, add_renamed_option, run_main
 from protocol.keys import Keys
 from protocol.transport import ZenohSettings, open_session
 from liveview.channels import FoxgloveView, topics
@@ -96,7 +96,7 @@ def serve(args: argparse.Namespace, stop: threading.Event, log: logging.Logger) 
         from simhost.world.scenes import scene_from_json  # only `simhost run --live` gives a scene
 
         scene = scene_from_json(args.scene_file)
-    keys = Keys(args.robot)
+    keys = Keys(args.robot_id)
     pending: queue.Queue = queue.Queue(maxsize=QUEUE_LIMIT)
     counts = {"fed": 0, "queue_dropped": 0}
 
@@ -108,12 +108,12 @@ def serve(args: argparse.Namespace, stop: threading.Event, log: logging.Logger) 
                 counts["queue_dropped"] += 1
         return on_sample
 
-    sink = LiveSink(args.robot, args.port)
-    view = FoxgloveView(sink, args.robot, scene=scene, goal=args.goal, success_radius=args.success_radius,
+    sink = LiveSink(args.robot_id, args.port)
+    view = FoxgloveView(sink, args.robot_id, scene=scene, goal=args.goal, success_radius=args.success_radius,
                         trials_from_telemetry=True)
-    stream = RunStream(args.robot, [view], trials_from_telemetry=True)
+    stream = RunStream(args.robot_id, [view], trials_from_telemetry=True)
     zenoh = ZenohSettings(mode="client", connect=(args.connect,))
-    print(f"live view: ws://{HOST}:{sink.port} for robot {args.robot} (Zenoh client of {args.connect})", flush=True)
+    print(f"live view: ws://{HOST}:{sink.port} for robot {args.robot_id} (Zenoh client of {args.connect})", flush=True)
     try:
         session = _open_when_reachable(zenoh, stop, log)
         if session is None:
@@ -161,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
     p = OneLineParser(prog="python -m liveview", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--connect", required=True, help="the controller's Zenoh endpoint on loopback, e.g. tcp/127.0.0.1:7447")
-    p.add_argument("--robot", default="robot0", help="robot id (keys mbcx/<robot>/...)")
+    add_renamed_option(p, "--robot-id", "--robot", default="robot0", help="robot id (keys mbcx/<robot>/...)")
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"WebSocket port on {HOST} (0: any free one)")
     p.add_argument("--scene-file", type=Path, default=None, help="the scene (JSON of simhost/world/scenes.py) to draw")
     p.add_argument("--goal", type=parse_goal, default=None, help="x,y [m] of the goal, to draw")

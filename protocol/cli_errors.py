@@ -13,6 +13,8 @@ Every command of the project (`python -m simhost …`, `controller`, `protocol.c
 into one line on stderr, `<prog>: <what is wrong and what to do>`, and exit status 2. Any other
 exception is a bug and propagates with its traceback. `MBCX_DEBUG=1` in the environment, or
 `--debug` anywhere on the command line, shows the traceback of the ordinary mistakes too.
+An option that was renamed keeps its old spelling for a while (`add_renamed_option`): it works,
+and says once on stderr what to write instead.
 Lives in `protocol` because every side's command uses it (imports flow controller → protocol ← simhost).
 """
 
@@ -46,6 +48,22 @@ def add_debug_option(parser: argparse.ArgumentParser) -> None:
     """`--debug` in `--help`; `run_main` takes it out of the arguments before parsing."""
     parser.add_argument(DEBUG_FLAG, action="store_true",
                         help=f"show the traceback of an ordinary mistake too (or set {DEBUG_ENV}=1)")
+
+
+class _RenamedOption(argparse._StoreAction):
+    """Stores as its first spelling does; an old spelling also says what to write instead."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:  # type: ignore[override]
+        if option_string is not None and option_string != self.option_strings[0]:
+            print(f"{parser.prog}: {option_string} is deprecated: write {self.option_strings[0]}", file=sys.stderr)
+        super().__call__(parser, namespace, values, option_string)
+
+
+def add_renamed_option(parser: argparse.ArgumentParser, name: str, old: str, **kwargs) -> argparse.Action:
+    """`name` (e.g. "--motor") with `old` ("--robot") as a deprecated spelling of it; `kwargs` as
+    `add_argument`'s. The help names both."""
+    kwargs["help"] = (kwargs.get("help", "") + f" ({old}: the deprecated spelling)").lstrip()
+    return parser.add_argument(name, old, action=_RenamedOption, **kwargs)
 
 
 def debug_requested(argv: Sequence[str]) -> bool:

@@ -1,7 +1,7 @@
 """Protocol conformance checker: joins as the controller side and checks a live body (the
 simulator host or a robot's adapter) against `docs/protocol.md`, reporting every failure.
 
-    python -m protocol.conformance --robot robot0 [--listen EP | --connect EP] [--seconds 10]
+    python -m protocol.conformance --robot-id robot0 [--listen EP | --connect EP] [--seconds 10]
                                    [--check-deadman] [--json report.json]
 
 It is what a robot talks to in place of the controller: it declares `<ns>/alive/controller`,
@@ -48,7 +48,7 @@ from typing import Literal
 import numpy as np
 import zenoh
 
-from protocol.cli_errors import OneLineParser, UsageError, add_debug_option, run_main
+from protocol.cli_errors import OneLineParser, UsageError, add_debug_option, add_renamed_option, run_main
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
 from protocol.measurement import machine_info, percentiles
@@ -501,7 +501,7 @@ def main(argv: list[str] | None = None) -> int:
     p = OneLineParser(prog="python -m protocol.conformance", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     d = ConformanceSettings()
-    p.add_argument("--robot", default=d.robot, help="robot id: keys under mbcx/<robot>/")
+    add_renamed_option(p, "--robot-id", "--robot", default=d.robot, help="robot id: keys under mbcx/<robot>/")
     p.add_argument("--listen", action="append", default=None,
                    help="endpoint to listen on (repeatable; default tcp/127.0.0.1:7447 when --connect is not given)")
     p.add_argument("--connect", action="append", default=[], help="endpoint to connect to (repeatable)")
@@ -528,7 +528,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         listen = tuple(args.listen) if args.listen is not None else (() if args.connect else ("tcp/127.0.0.1:7447",))
         settings = ConformanceSettings(
-            robot=args.robot, zenoh=ZenohSettings(listen=listen, connect=tuple(args.connect),
+            robot=args.robot_id, zenoh=ZenohSettings(listen=listen, connect=tuple(args.connect),
                                                   config_file=args.zenoh_config, allow_remote=args.allow_remote),
             seconds=args.seconds, wait_s=args.wait, rate_hz=args.rate, rate_tolerance=args.rate_tolerance,
             max_jitter_ms=args.max_jitter_ms, applied_bound_ms=args.applied_bound_ms,

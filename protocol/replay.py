@@ -25,7 +25,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from protocol.cli_errors import OneLineParser, add_debug_option, run_main
+from protocol.cli_errors import OneLineParser, add_debug_option, add_renamed_option, run_main
 from protocol.codec import decode
 from protocol.errors import ProtocolError
 from protocol.keys import Keys
@@ -206,7 +206,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--connect", action="append", default=None,
                    help="the controller's endpoint (repeatable); default tcp/127.0.0.1:7447")
     p.add_argument("--listen", action="append", default=[], help="or listen here for the controller")
-    p.add_argument("--robot", default=None, help="robot id (default: the recording's)")
+    add_renamed_option(p, "--robot-id", "--robot", default=None, help="robot id (default: the recording's)")
     p.add_argument("--frames", choices=("answered", "all"), default="answered")
     p.add_argument("--zenoh-config", default=None)
     p.add_argument("--allow-remote", action="store_true")
@@ -217,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(), stream=sys.stderr)
     recording = read_recording(args.recording)
-    robot = args.robot or recording.robot
+    robot = args.robot_id or recording.robot
     connect = tuple(args.connect) if args.connect is not None else (() if args.listen else ("tcp/127.0.0.1:7447",))
     zenoh = ZenohSettings(connect=connect, listen=tuple(args.listen), config_file=args.zenoh_config,
                           allow_remote=args.allow_remote)

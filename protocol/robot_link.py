@@ -210,7 +210,7 @@ class RobotLink:
                 raise ControllerAbsent(
                     f"robot {s.robot}: no controller appeared on {self.keys.alive_controller} within"
                     f" {s.wait_controller_s:.0f} s (connect {list(z.connect)}, listen {list(z.listen)}):"
-                    " start one there (python -m controller --listen ENDPOINT --robot ID), check the endpoint"
+                    " start one there (python -m controller --listen ENDPOINT --robot-id ID), check the endpoint"
                     " and robot id, or wait longer (--wait SECONDS)"
                 )
             self.log.info("waiting for the controller: no liveliness token on %s yet (connect %s, listen %s)",

@@ -43,7 +43,7 @@ from deploy.ros2.rmw_zenoh import (DEFAULT_QOS, PUBLISHER, SENSOR_QOS, SUBSCRIPT
 from deploy.ros2.ros_messages import (IMAGE, ODOMETRY, TWIST, VECTOR3_STAMPED, Pose2D, decode_collision,
                                       decode_image, decode_odometry, encode_twist, type_hash)
 from deploy.robot_adapter import run_episode
-from protocol.cli_errors import OneLineParser, UsageError, add_debug_option
+from protocol.cli_errors import OneLineParser, UsageError, add_debug_option, add_renamed_option
 from protocol.codec import decode
 from protocol.errors import ProtocolError
 from protocol.measurement import percentiles
@@ -431,7 +431,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--ros-listen", action="append", default=[], help="also listen here on the ROS side (tests)")
     p.add_argument("--controller", action="append", default=None, help=f"controller endpoint (default {CONTROLLER})")
     p.add_argument("--allow-remote", action="store_true", help="accept non-loopback endpoints (a router on the LAN)")
-    p.add_argument("--robot", default="robot0", help="robot id: protocol keys under mbcx/<robot>/")
+    add_renamed_option(p, "--robot-id", "--robot", default="robot0", help="robot id: protocol keys under mbcx/<robot>/")
     p.add_argument("--goal", type=float, nargs=2, default=(2.0, 0.0), metavar=("X", "Y"),
                    help="[m] goal from the pose at the trial's start (x forward, y left)")
     p.add_argument("--radius", type=float, default=0.2, help="[m] success radius")
@@ -454,7 +454,7 @@ def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> 
         settings = RosAdapterSettings.from_file(args.config)
         ros_zenoh = ZenohSettings(mode=args.ros_mode, connect=tuple(args.ros or (ROS_ROUTER,)),
                                   listen=tuple(args.ros_listen), allow_remote=args.allow_remote)
-        link_settings = RobotLinkSettings(robot=args.robot, zenoh=ZenohSettings(
+        link_settings = RobotLinkSettings(robot=args.robot_id, zenoh=ZenohSettings(
             connect=tuple(args.controller or (CONTROLLER,)), allow_remote=args.allow_remote))
         agent = json.loads(args.agent) if args.agent else None
     except ValueError as exc:  # json.JSONDecodeError is one

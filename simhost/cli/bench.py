@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from protocol.cli_errors import add_renamed_option
 from controller.settings import AgentSettings
 from simhost.cli.run import agent_settings_arg
 from simhost.experiments.bench import select_episodes, session_line, unfinished, write_bench_outputs
@@ -31,7 +32,7 @@ QUICK = {"limit": 2, "frames": 200, "trials": 5}  # --quick: episodes per robot,
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("bench", help="A1, A2, full, OL and CP on a dataset, in parallel, resumable",
                             description=__doc__)
-    p.add_argument("--robot", choices=("discrete", "velocity", "both"), default="both")
+    add_renamed_option(p, "--motor", "--robot", choices=("discrete", "velocity", "both"), default="both")
     p.add_argument("--episodes", type=Path, default=None,
                    help="an episode file (`simhost.task.episodes` format); default: the standard validation sets")
     p.add_argument("--limit", type=_positive_int, default=None, help="the first N episodes per robot")
@@ -80,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         frames = QUICK["frames"] if frames is None else frames
         trials = QUICK["trials"] if trials is None else trials
     frames, trials = frames or 500, trials or 20
-    episodes = select_episodes(args.robot, args.episodes, limit, args.per_scene)
+    episodes = select_episodes(args.motor, args.episodes, limit, args.per_scene)
     if not episodes:
         raise SystemExit("bench: no episodes selected")
     jobs = [job_from_episode(e, "bench", bench_runs(trials, args.agent, e.robot), frames,

@@ -10,6 +10,7 @@ import argparse
 import json
 from pathlib import Path
 
+from protocol.cli_errors import add_renamed_option
 from protocol.measurement import machine_info
 from simhost.cli.renderer_option import add_renderer_option, renderer_from
 from simhost.perf.speed import format_speed, run_speed
@@ -22,7 +23,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--scene", default="val_00")
     p.add_argument("--frames", type=int, default=600, help="frames per measurement")
     p.add_argument("--size", type=int, default=64, help="camera side [px]")
-    p.add_argument("--robot", choices=("discrete", "velocity", "both"), default="both")
+    add_renamed_option(p, "--motor", "--robot", choices=("discrete", "velocity", "both"), default="both")
     p.add_argument("--compare", type=Path, default=None, help="an earlier `bench-speed --json` file to compare with")
     p.add_argument("--render-frames", type=int, default=100,
                    help="camera frames per renderer and size in the renderer comparison (on the scene and on a"
@@ -34,7 +35,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     before = json.loads(args.compare.read_text()) if args.compare else None
-    robots = ("discrete", "velocity") if args.robot == "both" else (args.robot,)
+    robots = ("discrete", "velocity") if args.motor == "both" else (args.motor,)
     results = run_speed(load_scene(args.scene), args.frames, args.size, robots, machine=machine_info(),
                         renderer=renderer_from(args), render_frames=args.render_frames)
     results["machine"]["load_average_after"] = machine_info()["load_average"]

@@ -1,9 +1,9 @@
 """`python -m simhost conformance`: the full model against the authors' own agents on our scenes.
 
-`--robot discrete` (the default): trial 1 of the 43 discrete episodes the authors' agents were run
+`--motor discrete` (the default): trial 1 of the 43 discrete episodes the authors' agents were run
 on (A2, and the full model once per MB seed), and learning (≤ 10 trials) on the first 13; the
 tables beside the authors' figures and the checks of `simhost.experiments.conformance`.
-`--robot velocity`: the 30 random-pair episodes the authors' iGibson agents were run on, A2 and
+`--motor velocity`: the 30 random-pair episodes the authors' iGibson agents were run on, A2 and
 the full model over 5 trials per MB seed, SR, collisions and path length by trial beside theirs
 (`simhost.experiments.velocity_conformance`). In parallel, resumable (`<out>/trials.jsonl`).
 Writes `<out>/conformance.md` and `conformance.json`. A benchmark: it prints, it does not assert.
@@ -15,6 +15,7 @@ import argparse
 import json
 from pathlib import Path
 
+from protocol.cli_errors import add_renamed_option
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
 from simhost.cli.renderer_option import renderer_from
 from simhost.cli.run import agent_settings_arg
@@ -29,7 +30,7 @@ from simhost.experiments import velocity_conformance
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("conformance", help="the full model against the authors' agents (43 discrete episodes)",
                             description=__doc__)
-    p.add_argument("--robot", choices=("discrete", "velocity"), default="discrete",
+    add_renamed_option(p, "--motor", "--robot", choices=("discrete", "velocity"), default="discrete",
                    help="discrete: the authors' 43 Habitat episodes; velocity: their 30 iGibson-agent episodes,"
                         " by trial (default discrete)")
     p.add_argument("--seeds", type=int, nargs="+", default=None,
@@ -67,29 +68,29 @@ def _write(out: Path, runs: ConformanceRuns) -> int:
 
 def run(args: argparse.Namespace) -> int:
     if args.out is None:
-        args.out = Path("results/conformance" if args.robot == "discrete" else "results/conformance_velocity")
+        args.out = Path("results/conformance" if args.motor == "discrete" else "results/conformance_velocity")
     if args.seeds is None:
-        args.seeds = [0, 1] if args.robot == "velocity" else [0, 1, 2]
+        args.seeds = [0, 1] if args.motor == "velocity" else [0, 1, 2]
     if args.sources:
         return _report(args)
-    reference = velocity_conformance.load_reference() if args.robot == "velocity" else load_reference()
+    reference = velocity_conformance.load_reference() if args.motor == "velocity" else load_reference()
     if "variant" in args.agent or "seed" in args.agent:
         raise SystemExit("conformance: --agent: variant and seed are set by each run (A2, s<N>); leave them out")
-    if args.robot == "velocity":
+    if args.motor == "velocity":
         jobs = velocity_conformance.velocity_conformance_jobs(reference, tuple(args.seeds), args.frames, args.agent,
                                                               args.limit)
     else:
         jobs = conformance_jobs(reference, tuple(args.seeds), args.frames, args.agent, args.limit)
     results = ResultsLog(args.out, {"kind": "conformance", "frames": args.frames, "seeds": list(args.seeds),
                                     "renderer": renderer_from(args), "image_size": args.size,
-                                    **({"robot": "velocity"} if args.robot == "velocity" else {}),
+                                    **({"robot": "velocity"} if args.motor == "velocity" else {}),
                                     **({"agent": args.agent} if args.agent else {})})
-    print(f"conformance ({args.robot}): {len(jobs)} episodes × (A2 + {len(args.seeds)} MB seeds),"
+    print(f"conformance ({args.motor}): {len(jobs)} episodes × (A2 + {len(args.seeds)} MB seeds),"
           f" {args.workers} workers → {args.out}")
     stats = run_pending(jobs, results, pool_settings(args, args.out), backend=args.backend, address=args.address)
     keys = {j.key for j in jobs}
     lines = [line for line in read_lines(results.trials_path) if line["key"] in keys]
-    _write(args.out, ConformanceRuns(args.robot, args.agent, lines, (args.out,)))
+    _write(args.out, ConformanceRuns(args.motor, args.agent, lines, (args.out,)))
     for key, reason in unfinished(args.out, keys, results.finished).items():
         print(f"FAILED {key}: {reason}")
     print(session_line(stats, args.out))

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from protocol.cli_errors import add_renamed_option
 from simhost.task.datasets import DATA_DIR, DATASET_SEED, EPISODES_PER_ROBOT, STANDARD_SETS, dataset_path, \
     standard_scenes
 from simhost.task.episodes import (EpisodeSamplingError, RandomPairSettings, SamplerSettings, build_validation_set,
@@ -34,7 +35,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                             description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scenes", nargs="+", default=None, metavar="SCENE",
                    help="scene ids or files (default: regenerate the standard sets)")
-    p.add_argument("--robot", choices=("discrete", "velocity", "both"), default="both")
+    add_renamed_option(p, "--motor", "--robot", choices=("discrete", "velocity", "both"), default="both")
     p.add_argument("--rule", choices=("habitat", "random"), default="habitat",
                    help="habitat: Habitat's PointNav generator; random: the authors' iGibson episodes (V12)")
     p.add_argument("--n", type=int, default=None, help=f"episodes per robot (default {EPISODES_PER_ROBOT}; with"
@@ -67,7 +68,7 @@ def _settings(args: argparse.Namespace) -> SamplerSettings | RandomPairSettings:
 def _own_dataset(args: argparse.Namespace, log: logging.Logger) -> int:
     if args.out is None:
         raise SystemExit("episodes: --out FILE: required with --scenes")
-    if args.robot == "both":
+    if args.motor == "both":
         raise SystemExit("episodes: --robot: choose discrete or velocity for a dataset of your own")
     out_dir = args.out.resolve().parent
     scenes = []
@@ -80,7 +81,7 @@ def _own_dataset(args: argparse.Namespace, log: logging.Logger) -> int:
             scene = dataclasses.replace(scene, scene_id=os.path.relpath(Path(spec).resolve(), out_dir))
         scenes.append(scene)
     n = args.n if args.n is not None else 7 * len(scenes)
-    log.info("sampling %d %s-robot episodes over %d scenes (%s rule)", n, args.robot, len(scenes), args.rule)
+    log.info("sampling %d %s-robot episodes over %d scenes (%s rule)", n, args.motor, len(scenes), args.rule)
     bar = tqdm(total=len(scenes), desc="sampling", unit="scene")  # a mesh's grid takes seconds
 
     asked = []
@@ -90,10 +91,10 @@ def _own_dataset(args: argparse.Namespace, log: logging.Logger) -> int:
             bar.update(1)
         asked.append(scene.scene_id)
         bar.set_postfix_str(scene.scene_id)
-        return robot_grid(scene, args.robot)
+        return robot_grid(scene, args.motor)
 
     try:
-        episodes = build_validation_set(scenes, args.robot, n_total=n, seed=args.seed, settings=_settings(args),
+        episodes = build_validation_set(scenes, args.motor, n_total=n, seed=args.seed, settings=_settings(args),
                                         grid_fn=grid)
     except EpisodeSamplingError as exc:
         raise SystemExit(f"episodes: {exc}") from None
@@ -112,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
         return _own_dataset(args, log)
     out = args.out if args.out is not None else DEFAULT_OUT
     out.mkdir(parents=True, exist_ok=True)
-    wanted = [name for name, (robot, _) in STANDARD_SETS.items() if args.robot in ("both", robot)]
+    wanted = [name for name, (robot, _) in STANDARD_SETS.items() if args.motor in ("both", robot)]
     for name in wanted:
         robot, settings = STANDARD_SETS[name]
         scenes = standard_scenes(name)

@@ -11,6 +11,7 @@ import argparse
 import json
 from pathlib import Path
 
+from protocol.cli_errors import add_renamed_option
 from simhost.cli.renderer_option import add_renderer_option, renderer_from
 from simhost.perf.profiling import MAX_SECONDS, format_table, run_profile
 
@@ -20,7 +21,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                             description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seconds", type=float, default=10.0, help=f"[s] measured per mode (<= {MAX_SECONDS:.0f})")
     p.add_argument("--load", type=int, default=0, help="extra CPU-burning processes while measuring")
-    p.add_argument("--robot", choices=("discrete", "velocity"), default="velocity")
+    add_renamed_option(p, "--motor", "--robot", choices=("discrete", "velocity"), default="velocity")
     p.add_argument("--scene", default="val_00")
     p.add_argument("--size", type=int, default=64, help="[px] camera side")
     p.add_argument("--modes", default="lockstep,realtime", help="comma-separated: lockstep, realtime")
@@ -32,7 +33,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     modes = tuple(m.strip() for m in args.modes.split(",") if m.strip())
     try:
-        results = run_profile(args.robot, args.scene, args.size, args.seconds, args.load, modes,
+        results = run_profile(args.motor, args.scene, args.size, args.seconds, args.load, modes,
                               renderer_from(args))
     except ValueError as exc:
         raise SystemExit(f"profile: {exc}") from None

@@ -5,7 +5,7 @@ Foxglove and Lichtblick decode (camera, poses, path, goal, scene, MB signals, ev
 `simhost/viz/channels.py`; needs the viz extra). Replay it with `python -m simhost replay`.
 
     python -m simhost record --out run.mcap --body kinematic --trials 2 --frames 100
-    python -m simhost record --out run.mcap --body sim --robot velocity --index 3 --timing realtime
+    python -m simhost record --out run.mcap --body sim --motor velocity --index 3 --timing realtime
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import logging
 from contextlib import ExitStack
 from pathlib import Path
 
+from protocol.cli_errors import add_renamed_option
 from protocol.transport import ZenohSettings, free_tcp_endpoint
 from simhost.cli.renderer_option import add_renderer_option, renderer_from
 from simhost.world.engine import WorldSettings
@@ -32,7 +33,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     add_renderer_option(p)
     p.add_argument("--body", choices=("kinematic", "sim"), default="kinematic",
                    help="the kinematic body (no physics engine) or the pybullet simulator")
-    p.add_argument("--robot", choices=("discrete", "velocity"), default="discrete", help="motor kind")
+    add_renamed_option(p, "--motor", "--robot", choices=("discrete", "velocity"), default="discrete", help="motor kind")
     p.add_argument("--index", type=int, default=0, help="sim: episode index in the standard validation set")
     p.add_argument("--variant", choices=("full", "A1", "A2"), default="full")
     p.add_argument("--trials", type=int, default=2)
@@ -50,9 +51,9 @@ def _plan_and_body(args: argparse.Namespace, stack: ExitStack):
         from simhost.viz.scene_markers import scene_from_rects
         from simhost.world.kinematic import KinematicRobot, KinematicSettings, room_with_obstacle
 
-        body = KinematicRobot(room_with_obstacle(), KinematicSettings(motor=args.robot))
+        body = KinematicRobot(room_with_obstacle(), KinematicSettings(motor=args.motor))
         scene = scene_from_rects(room_with_obstacle())
-        plan = EpisodePlan.for_robot("kinematic-0", args.robot, {"variant": args.variant}, start=(1.0, 3.0, 0.0),
+        plan = EpisodePlan.for_robot("kinematic-0", args.motor, {"variant": args.variant}, start=(1.0, 3.0, 0.0),
                                      goal=(5.0, 3.0), max_frames=args.frames, max_trials=args.trials,
                                      stop_when_learnt=False, timing=args.timing)
         return plan, body, scene, {"episode": plan.episode_id}
@@ -62,11 +63,11 @@ def _plan_and_body(args: argparse.Namespace, stack: ExitStack):
 
     from simhost.cli.run import episode_at
 
-    episode = episode_at(standard_dataset(args.robot), args.index, f"record: --index: the {args.robot} validation set")
+    episode = episode_at(standard_dataset(args.motor), args.index, f"record: --index: the {args.motor} validation set")
     scene = load_scene(episode.scene_id)
-    body = stack.enter_context(SimBody(scene, SimBodySettings(robot=args.robot,
+    body = stack.enter_context(SimBody(scene, SimBodySettings(robot=args.motor,
                                                               world=WorldSettings(renderer=renderer_from(args)))))
-    plan = EpisodePlan.for_robot(episode.episode_id, args.robot, {"variant": args.variant},
+    plan = EpisodePlan.for_robot(episode.episode_id, args.motor, {"variant": args.variant},
                                  start=(*episode.start_xy, episode.start_yaw), goal=episode.goal_xy,
                                  geodesic_length=episode.geodesic_distance, success_radius=episode.success_radius,
                                  max_frames=args.frames, max_trials=args.trials, stop_when_learnt=False,
@@ -85,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
             args.out.parent.mkdir(parents=True, exist_ok=True)
             stack.enter_context(controller_process(endpoint, robot=args.robot_id, timing=args.timing,
                                                    log_path=log_path))
-        metadata = {"body": args.body, "motor": args.robot, "timing": args.timing, "controller_agent": "{}",
+        metadata = {"body": args.body, "motor": args.motor, "timing": args.timing, "controller_agent": "{}",
                     "recorder": "python -m simhost record", **facts}
         link = stack.enter_context(BodyLink(LinkSettings(robot=args.robot_id, zenoh=ZenohSettings(connect=(endpoint,)),
                                                             wait_controller_s=args.wait)))

@@ -14,7 +14,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from controller.settings import AgentSettings
-from protocol.cli_errors import UsageError
+from protocol.cli_errors import UsageError, add_renamed_option
 from protocol.transport import ZenohSettings, free_tcp_endpoint
 from simhost.transport.body_link import BodyLink, LinkSettings
 from simhost.task.datasets import standard_dataset
@@ -69,7 +69,7 @@ def _floats(n: int):
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("run", help="one episode, controller and body as two processes", description=__doc__)
-    p.add_argument("--robot", choices=("discrete", "velocity"), default="discrete")
+    add_renamed_option(p, "--motor", "--robot", choices=("discrete", "velocity"), default="discrete")
     p.add_argument("--episode", default=None, help="episode_id from the standard validation set")
     p.add_argument("--index", type=int, default=None, help="or its index in the set")
     p.add_argument("--scene-file", type=Path, default=None,
@@ -124,29 +124,29 @@ def run(args: argparse.Namespace) -> int:
     if spec is not None:
         try:
             scene = load_scene(spec, Path.cwd())
-            grid = robot_grid(scene, args.robot)
+            grid = robot_grid(scene, args.motor)
             if args.start is not None:
-                episodes = [episode_by_hand(scene, grid, args.start, args.goal, args.robot)]
+                episodes = [episode_by_hand(scene, grid, args.start, args.goal, args.motor)]
             else:
-                episodes = sample_episodes(scene, grid, 1, args.seed, args.robot)
+                episodes = sample_episodes(scene, grid, 1, args.seed, args.motor)
         except ValueError as exc:  # EpisodeSamplingError names the rule and how to relax it
             raise SystemExit(f"run: {exc}" if spec in str(exc) else f"run: {spec}: {exc}") from None
         args.index = 0
     else:
-        episodes = standard_dataset(args.robot)
+        episodes = standard_dataset(args.motor)
     if args.episode is not None:
         chosen = [e for e in episodes if e.episode_id == args.episode]
         if not chosen:
-            raise SystemExit(f"run: no episode {args.episode!r} in the {args.robot} validation set")
+            raise SystemExit(f"run: no episode {args.episode!r} in the {args.motor} validation set")
         episode = chosen[0]
     else:
-        episode = episode_at(episodes, args.index if args.index is not None else DEFAULT_EPISODE[args.robot],
-                             f"run: --index: the {args.robot} validation set")
+        episode = episode_at(episodes, args.index if args.index is not None else DEFAULT_EPISODE[args.motor],
+                             f"run: --index: the {args.motor} validation set")
     scene = scene if spec is not None else load_scene(episode.scene_id)
-    plan = plan_for(episode, args.robot, args)
+    plan = plan_for(episode, args.motor, args)
     args.out.mkdir(parents=True, exist_ok=True)
     endpoint = free_tcp_endpoint()
-    print(f"episode {episode.episode_id} in scene {scene.scene_id}: {args.robot} robot, variant {args.variant},"
+    print(f"episode {episode.episode_id} in scene {scene.scene_id}: {args.motor} robot, variant {args.variant},"
           f" geodesic {episode.geodesic_distance:.2f} m; controller on {args.connect or endpoint}")
     started = time.monotonic()
 
@@ -155,7 +155,7 @@ def run(args: argparse.Namespace) -> int:
         bar.set_postfix_str(f"trial {record.spec.trial}: {record.outcome}, {record.collisions} collisions")
 
     renderer = renderer_from(args)
-    with SimBody(scene, SimBodySettings(robot=args.robot, world=WorldSettings(renderer=renderer))) as body, \
+    with SimBody(scene, SimBodySettings(robot=args.motor, world=WorldSettings(renderer=renderer))) as body, \
             ExitStack() as stack:
         if args.connect is None:
             stack.enter_context(controller_process(endpoint, robot=args.robot_id, timing=args.timing,
@@ -168,11 +168,11 @@ def run(args: argparse.Namespace) -> int:
                                 wait_controller_s=args.wait)
         with BodyLink(settings) as link, ExitStack() as viz:
             attached = attach_viz(viz, link, robot=args.robot_id, scene=scene, record=args.record,
-                                  metadata={"body": "sim", "motor": args.robot, "timing": args.timing,
+                                  metadata={"body": "sim", "motor": args.motor, "timing": args.timing,
                                             "controller_agent": "{}", "recorder": "python -m simhost run",
                                             "episode": episode.episode_id, "scene": scene.scene_id},
                                   video_dir=args.out / "video" if args.video else None,
-                                  robot_height=ROBOT_SHAPES[args.robot].height)
+                                  robot_height=ROBOT_SHAPES[args.motor].height)
             link.wait_for_controller()
             bar = tqdm(total=plan.max_trials, unit="trial", desc="trials")  # after the waits, which may fail
             records = run_episode(link, body, plan, on_trial=on_trial, log=log)
@@ -184,7 +184,7 @@ def run(args: argparse.Namespace) -> int:
     frames = sum(r["frames"] for r in rows)
     print(format_table(rows))
     summary = {
-        "episode": {"episode_id": episode.episode_id, "scene_id": episode.scene_id, "robot": args.robot,
+        "episode": {"episode_id": episode.episode_id, "scene_id": episode.scene_id, "robot": args.motor,
                     "variant": args.variant, "agent": plan.agent,
                     "controller_runs": records[0].agent if records else None,  # variant, profile, overrides
                     "start": plan.start, "goal": plan.goal,
@@ -198,8 +198,8 @@ def run(args: argparse.Namespace) -> int:
     }
     (args.out / "results.json").write_text(json.dumps(summary, indent=1))
     plot_trials(scene, records, args.out / "trials.png",
-                title=f"{episode.episode_id} ({args.robot}, {args.variant}): {len(records)} trials",
-                robot_height=ROBOT_SHAPES[args.robot].height)
+                title=f"{episode.episode_id} ({args.motor}, {args.variant}): {len(records)} trials",
+                robot_height=ROBOT_SHAPES[args.motor].height)
     print(f"{frames} frames in {wall:.1f} s ({frames / wall:.0f} frames/s)")
     print(f"wrote {args.out / 'results.json'} and {args.out / 'trials.png'}")
     for line in attached.describe():

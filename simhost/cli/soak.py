@@ -14,6 +14,7 @@ import argparse
 import json
 from pathlib import Path
 
+from protocol.cli_errors import add_renamed_option
 from simhost.cli.renderer_option import add_renderer_option, renderer_from
 from simhost.cli.run import agent_settings_arg
 from simhost.perf.soak import SoakSettings, format_summary, run_soak
@@ -24,7 +25,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                             description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--minutes", type=float, default=60.0, help="[min] episodes start until this much time has passed")
     p.add_argument("--window", type=float, default=60.0, help="[s] one report per window")
-    p.add_argument("--robot", choices=("discrete", "velocity"), default="velocity")
+    add_renamed_option(p, "--motor", "--robot", choices=("discrete", "velocity"), default="velocity")
     p.add_argument("--size", type=int, default=64, help="[px] camera side")
     p.add_argument("--frames", type=int, default=450, help="max frames per trial")
     p.add_argument("--trials", type=int, default=4, help="max trials per episode")
@@ -45,7 +46,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     try:
         settings = SoakSettings(
-            seconds=args.minutes * 60.0, out=args.out, window_s=args.window, robot=args.robot, size=args.size,
+            seconds=args.minutes * 60.0, out=args.out, window_s=args.window, robot=args.motor, size=args.size,
             max_frames=args.frames, max_trials=args.trials, episode_offset=args.episode_offset, agent=args.agent,
             robot_id=args.robot_id, router=args.router, tracemalloc=not args.no_tracemalloc, barrier_dir=args.barrier,
             renderer=renderer_from(args),

@@ -1,6 +1,6 @@
 """Lockstep frames/s with and without the live view, on this machine:
 
-    python -m simhost.perf.live_view [--frames 1500] [--repeats 3] [--robot discrete] [--json out.json]
+    python -m simhost.perf.live_view [--frames 1500] [--repeats 3] [--motor discrete] [--json out.json]
 
 Each measurement is one trial of `--frames` lockstep frames (an unreachable goal, so every frame
 is measured) between the pybullet body and the controller process; "live" adds the live view
@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from protocol.cli_errors import add_renamed_option
 from protocol.measurement import machine_info, percentiles
 from protocol.transport import ZenohSettings, free_tcp_endpoint
 from simhost.task.experiment import EpisodePlan, run_episode
@@ -111,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m simhost.perf.live_view", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scene", default="val_00")
-    p.add_argument("--robot", choices=("discrete", "velocity"), default="discrete")
+    add_renamed_option(p, "--motor", "--robot", choices=("discrete", "velocity"), default="discrete")
     p.add_argument("--frames", type=int, default=1500)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--logs", type=Path, default=Path("results/bench_live"))
@@ -123,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     runs = []
     for i in range(args.repeats):
         for live in (False, True):
-            r = measure(scene, args.robot, args.frames, live, args.logs)
+            r = measure(scene, args.motor, args.frames, live, args.logs)
             runs.append(r)
             print(f"run {i + 1} {'live' if live else 'off '}: {r['fps']:.1f} frames/s, frame p50 "
                   f"{r['frame']['p50_ms']:.2f} ms p99 {r['frame']['p99_ms']:.2f} ms"
@@ -136,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     p99_on = statistics.median(r["frame"]["p99_ms"] for r in runs if r["live"])
     print(f"machine: {machine['cpu_model']} ({machine['cpu_count']} cpus), load average before {load_before},"
           f" after {machine['load_average']}")
-    print(f"{args.robot} robot, scene {args.scene}, {args.frames} lockstep frames x {args.repeats} each")
+    print(f"{args.motor} robot, scene {args.scene}, {args.frames} lockstep frames x {args.repeats} each")
     print(f"without --live: median {statistics.median(off):.1f} frames/s (runs {', '.join(f'{v:.1f}' for v in off)}),"
           f" frame p99 {p99_off:.2f} ms")
     print(f"with    --live: median {statistics.median(on):.1f} frames/s (runs {', '.join(f'{v:.1f}' for v in on)}),"
@@ -144,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"slowdown: {100 * slowdown:.1f} % (target <= 10 %)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"machine": machine, "load_before": load_before, "robot": args.robot,
+        args.json.write_text(json.dumps({"machine": machine, "load_before": load_before, "robot": args.motor,
                                          "scene": args.scene, "frames": args.frames, "runs": runs,
                                          "slowdown": slowdown}, indent=1))
         print(f"wrote {args.json}")

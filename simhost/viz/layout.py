@@ -2,7 +2,7 @@
 SDK's layout types: the 3D scene (walls, obstacles, goal, collisions, the robot's frame and its
 path) beside the camera, the MB signals z_L, z_R and φ plotted over time, and the events.
 
-    python -m simhost.viz.layout --out docs/foxglove/layout.json [--robot robot0]
+    python -m simhost.viz.layout --out docs/foxglove/layout.json [--robot-id robot0]
 
 Import the file in Foxglove or Lichtblick (Layouts → Import) and open a recording or the live view.
 """
@@ -16,6 +16,7 @@ from pathlib import Path
 
 from foxglove import layouts as L
 
+from protocol.cli_errors import add_renamed_option
 from liveview.channels import BASE_LINK
 
 DEFAULT_OUT = Path("docs/foxglove/layout.json")
@@ -77,11 +78,11 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m simhost.viz.layout", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, default=DEFAULT_OUT)
-    p.add_argument("--robot", default="robot0")
+    add_renamed_option(p, "--robot-id", "--robot", default="robot0")
     args = p.parse_args(argv)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     tmp = args.out.with_suffix(".tmp")
-    tmp.write_text(layout_json(args.robot), encoding="utf-8")
+    tmp.write_text(layout_json(args.robot_id), encoding="utf-8")
     tmp.replace(args.out)  # atomic
     print(f"wrote {args.out}")
     return 0

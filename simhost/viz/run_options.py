@@ -116,7 +116,7 @@ def start_live(stack: ExitStack, *, endpoint: str, robot: str, port: int, scene:
     require_foxglove("--live")
     from simhost.transport.launch import module_process
 
-    args = ["--connect", endpoint, "--robot", robot, "--port", str(port), "--success-radius", str(success_radius)]
+    args = ["--connect", endpoint, "--robot-id", robot, "--port", str(port), "--success-radius", str(success_radius)]
     if scene is not None:
         out.mkdir(parents=True, exist_ok=True)
         save_scene_json(scene, out / "scene.json")

@@ -27,7 +27,7 @@ def test_main_job_writes_table_json_and_picture(tmp_path: Path) -> None:
 
 
 def test_run_on_a_scene_file(tmp_path: Path) -> None:
-    done = run("-m", "simhost", "run", "--scene-file", "docs/examples/obstacle_between.json", "--robot", "velocity",
+    done = run("-m", "simhost", "run", "--scene-file", "docs/examples/obstacle_between.json", "--motor", "velocity",
                "--trials", "1", "--frames", "40", "--agent", '{"phi_lowpass": 0.95}', "--out", str(tmp_path))
     assert done.returncode == 0, done.stderr[-2000:]
     episode = json.loads((tmp_path / "results.json").read_text())["episode"]

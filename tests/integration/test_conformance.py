@@ -32,7 +32,7 @@ LENIENT = dict(rate_tolerance=0.3, max_jitter_ms=150.0, applied_bound_ms=600.0, 
 def test_simulator_body_conforms_in_real_time(tmp_path: Path) -> None:
     endpoint = new_endpoint()
     body = subprocess.Popen(
-        [sys.executable, "-m", "simhost", "--log-level", "WARNING", "run", "--robot", "velocity",
+        [sys.executable, "-m", "simhost", "--log-level", "WARNING", "run", "--motor", "velocity",
          "--timing", "realtime", "--connect", endpoint, "--trials", "1", "--frames", "900",
          "--out", str(tmp_path / "run")],
         cwd=ROOT, stdout=subprocess.DEVNULL, stderr=open(tmp_path / "body.log", "wb"))

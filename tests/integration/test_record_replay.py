@@ -29,7 +29,7 @@ def recorded(tmp_path_factory) -> Path:
     """One kinematic lockstep run (2 trials x 60 frames) recorded with `python -m simhost record`."""
     out = tmp_path_factory.mktemp("record") / "run.mcap"
     subprocess.run([sys.executable, "-m", "simhost", "--log-level", "WARNING", "record", "--out", str(out),
-                    "--body", "kinematic", "--robot", "discrete", "--trials", "2", "--frames", "60"],
+                    "--body", "kinematic", "--motor", "discrete", "--trials", "2", "--frames", "60"],
                    cwd=ROOT, check=True, timeout=120, capture_output=True)
     return out
 

@@ -73,7 +73,7 @@ def test_a_mesh_scene_file_gets_its_bounds_from_the_mesh(tmp_path: Path):
 
 def test_episodes_command_on_any_scenes_and_its_one_line_error(tmp_path: Path):
     out = tmp_path / "data" / "mine.json"
-    done = simhost("episodes", "--scenes", "gen_rooms_2", "docs/examples/obstacle_between.json", "--robot", "discrete",
+    done = simhost("episodes", "--scenes", "gen_rooms_2", "docs/examples/obstacle_between.json", "--motor", "discrete",
                    "--n", "4", "--out", str(out))
     assert done.returncode == 0, done.stderr[-2000:]
     doc = json.loads(out.read_text())
@@ -81,7 +81,7 @@ def test_episodes_command_on_any_scenes_and_its_one_line_error(tmp_path: Path):
     assert "gen_rooms_2" in ids and any(i.endswith("docs/examples/obstacle_between.json") for i in ids)
     assert all(Path(i).is_absolute() is False for i in ids)  # relative to the dataset, as Habitat's
     assert {e.scene_id for e in read_episode_file(out)} >= {"gen_rooms_2"}
-    bad = simhost("episodes", "--scenes", "one_wall", "--robot", "discrete", "--n", "2", "--min-geodesic", "25",
+    bad = simhost("episodes", "--scenes", "one_wall", "--motor", "discrete", "--n", "2", "--min-geodesic", "25",
                   "--out", str(tmp_path / "x.json"))
     assert bad.returncode != 0 and "Traceback" not in bad.stderr
     last = bad.stderr.strip().splitlines()[-1]

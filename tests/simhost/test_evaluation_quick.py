@@ -76,7 +76,7 @@ def test_quick_bench_sweep_and_report_end_to_end(tmp_path: Path) -> None:
     # A second bench with the published-code options, one discrete episode: its settings reach
     # the controller (a bad one would fail the episode) and the report shows both benches.
     published = tmp_path / "published"
-    simhost("bench", "--quick", "--robot", "discrete", "--limit", "1", "--workers", "1", "--out", str(published),
+    simhost("bench", "--quick", "--motor", "discrete", "--limit", "1", "--workers", "1", "--out", str(published),
             "--agent", '{"discrete_action_filter": "published", "phi_lowpass": 0.95}')
     assert json.loads((published / "run.json").read_text())["agent"] == {
         "discrete_action_filter": "published", "phi_lowpass": 0.95}

@@ -1,4 +1,4 @@
-"""`simhost conformance --robot velocity`: the velocity full model by trial against the authors'
+"""`simhost conformance --motor velocity`: the velocity full model by trial against the authors'
 iGibson agent (simhost/experiments/velocity_conformance.py): the jobs, the by-trial summary and its
 checks, and the real model on a subset of the reference's episodes inside the targets."""
 

@@ -19,7 +19,7 @@ def test_simhost_run_records_films_and_serves(tmp_path: Path) -> None:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     out = tmp_path / "run"
-    done = subprocess.run([sys.executable, "-m", "simhost", "run", "--robot", "velocity", "--trials", "2",
+    done = subprocess.run([sys.executable, "-m", "simhost", "run", "--motor", "velocity", "--trials", "2",
                            "--frames", "30", "--record", str(out / "run.mcap"), "--video", "--live",
                            "--live-port", str(port), "--hold", "0", "--out", str(out)],
                           cwd=ROOT, capture_output=True, text=True, timeout=240)
