@@ -462,7 +462,7 @@ def episode_list(n: int) -> list[dict]:
     for i in picks:
         e = std[int(i)]
         eps.append({"id": e.episode_id, "scene": e.scene_id, "start": [*e.start_xy, e.start_yaw],
-                    "goal": list(e.goal_xy), "geodesic": e.geodesic_distance})
+                    "goal": list(e.goal_xy), "geodesic": e.geodesic_length})
     return eps
 
 
@@ -495,8 +495,8 @@ def closed_loop(out: Path, n_episodes: int, configs: list[str], trials: int, lim
         if ep["scene"] == "obstacle_between":
             scene = designed_scene("obstacle_between")
             start = tuple(scene.metadata["start"]); goal = tuple(scene.metadata["goal"])
-            from simhost.world.geodesic import geodesic_distance
-            geo = geodesic_distance(occupancy_for_robot(scene, "discrete"), start[:2], goal)
+            from simhost.world.geodesic import geodesic_length
+            geo = geodesic_length(occupancy_for_robot(scene, "discrete"), start[:2], goal)
         else:
             scene = load_scene(ep["scene"]); start = tuple(ep["start"]); goal = tuple(ep["goal"])
             geo = ep["geodesic"]

@@ -69,7 +69,7 @@ def _plan_and_body(args: argparse.Namespace, stack: ExitStack):
                                                               world=WorldSettings(renderer=renderer_from(args)))))
     plan = EpisodePlan.for_robot(episode.episode_id, args.motor, {"variant": args.variant},
                                  start=(*episode.start_xy, episode.start_yaw), goal=episode.goal_xy,
-                                 geodesic_length=episode.geodesic_distance, success_radius=episode.success_radius,
+                                 geodesic_length=episode.geodesic_length, success_radius=episode.success_radius,
                                  max_frames=args.frames, max_trials=args.trials, stop_when_learnt=False,
                                  timing=args.timing)
     return plan, body, scene, {"episode": episode.episode_id, "scene": episode.scene_id}

@@ -105,7 +105,7 @@ def plan_for(episode, robot: str, args: argparse.Namespace) -> EpisodePlan:
     return EpisodePlan.for_robot(
         episode.episode_id, robot, {**args.agent, "variant": args.variant},
         start=(*episode.start_xy, episode.start_yaw), goal=episode.goal_xy,
-        geodesic_length=episode.geodesic_distance, success_radius=episode.success_radius,
+        geodesic_length=episode.geodesic_length, success_radius=episode.success_radius,
         max_frames=args.frames, max_trials=args.trials if args.variant == "full" else 1, timing=args.timing,
     )
 
@@ -147,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     endpoint = free_tcp_endpoint()
     print(f"episode {episode.episode_id} in scene {scene.scene_id}: {args.motor} robot, variant {args.variant},"
-          f" geodesic {episode.geodesic_distance:.2f} m; controller on {args.connect or endpoint}")
+          f" geodesic {episode.geodesic_length:.2f} m; controller on {args.connect or endpoint}")
     started = time.monotonic()
 
     def on_trial(record) -> None:
@@ -188,7 +188,7 @@ def run(args: argparse.Namespace) -> int:
                     "variant": args.variant, "agent": plan.agent,
                     "controller_runs": records[0].agent if records else None,  # variant, profile, overrides
                     "start": plan.start, "goal": plan.goal,
-                    "geodesic_length": episode.geodesic_distance},
+                    "geodesic_length": episode.geodesic_length},
         "trials": rows,
         "wall_s": round(wall, 2),
         "frames": frames,

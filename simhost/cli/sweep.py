@@ -106,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
                                     **({"episode_rule": rule} if rule != "geometry" else {}),
                                     **({"a2_solved_from": str(args.a2_solved_from)} if args.a2_solved_from else {})})
     print(f"sweep: episode {episode.episode_id} (scene {episode.scene_id}, {episode.euclidean_distance:.2f} m"
-          f" straight, {episode.geodesic_distance:.2f} m geodesic), {len(cells)} cells ({args.grid} grid),"
+          f" straight, {episode.geodesic_length:.2f} m geodesic), {len(cells)} cells ({args.grid} grid),"
           f" full and A2, {trials} trials × {frames} frames, {args.workers} workers, {args.transport} transport,"
           f" {args.backend} backend → {args.out}")
     stats = run_pending(jobs, results, pool_settings(args, args.out), desc="cells", unit="cell",

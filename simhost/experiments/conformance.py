@@ -32,7 +32,7 @@ from simhost.experiments.jobs import EpisodeJob, RunSpec, job_from_episode
 from simhost.task.datasets import DATA_DIR, standard_dataset
 from simhost.task.episodes import Episode
 from simhost.task.experiment import learnt_position
-from simhost.world.geodesic import geodesic_distance
+from simhost.world.geodesic import geodesic_length
 from simhost.world.occupancy import occupancy_for_robot
 from simhost.world.scenes import designed_scene
 
@@ -48,9 +48,9 @@ def _designed_episode(name: str) -> Episode:
     scene = designed_scene(name)  # type: ignore[arg-type]
     x, y, yaw = scene.metadata["start"]
     gx, gy = scene.metadata["goal"]
-    geodesic = geodesic_distance(occupancy_for_robot(scene, "discrete"), (x, y), (gx, gy))
+    geodesic = geodesic_length(occupancy_for_robot(scene, "discrete"), (x, y), (gx, gy))
     return Episode(episode_id=name, scene_id=name, start_position=(x, y, 0.0), start_yaw=yaw,
-                   goal_position=(gx, gy, 0.0), success_radius=0.2, geodesic_distance=geodesic,
+                   goal_position=(gx, gy, 0.0), success_radius=0.2, geodesic_length=geodesic,
                    euclidean_distance=math.dist((x, y, 0.0), (gx, gy, 0.0)), robot="discrete", scene_seed=0)
 
 

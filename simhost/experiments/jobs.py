@@ -143,7 +143,7 @@ def job_from_episode(episode, kind: str, runs: tuple[RunSpec, ...], max_frames: 
         key=key or f"{episode.robot}/{episode.episode_id}", kind=kind, robot=episode.robot,
         episode_id=episode.episode_id, scene_id=episode.scene_id,
         start=(*episode.start_xy, episode.start_yaw), goal=episode.goal_xy,
-        geodesic_length=episode.geodesic_distance, success_radius=episode.success_radius,
+        geodesic_length=episode.geodesic_length, success_radius=episode.success_radius,
         max_frames=max_frames, runs=runs,
     )
     return EpisodeJob(**{**fields, **overrides})

@@ -57,7 +57,7 @@ def default_episode(episodes: list, a2_solved: set[str] | None = None) -> tuple[
     chose it; with `a2_solved` (episode ids), only among those, dropping the geodesic condition
     when none of them meets it (the rule then says so)."""
     velocity = [e for e in episodes if e.robot == "velocity" and (a2_solved is None or e.episode_id in a2_solved)]
-    candidates = [e for e in velocity if e.geodesic_distance >= MIN_RATIO * e.euclidean_distance]
+    candidates = [e for e in velocity if e.geodesic_length >= MIN_RATIO * e.euclidean_distance]
     rule = "geometry" if a2_solved is None else "geometry among the episodes A2 solved in the benchmark"
     if not candidates and a2_solved is not None and velocity:
         candidates = velocity

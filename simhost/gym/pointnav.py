@@ -133,7 +133,7 @@ class PointNavEnv(gym.Env):
         spec = TrialSpec(episode_id=episode.episode_id, trial=trial, start=(*episode.start_xy, episode.start_yaw),
                          goal=episode.goal_xy, success_radius=episode.success_radius, max_frames=self.max_frames,
                          success_rule=self.success_rule, stop_radius=self.stop_radius,  # type: ignore[arg-type]
-                         geodesic_length=episode.geodesic_distance)
+                         geodesic_length=episode.geodesic_length)
         self._record, self._path_length, self._collisions = None, 0.0, 0
         self._frame, self._first_seq = None, self._next_seq
         result = self._runner.start(self._body, spec, first_seq=self._next_seq)
@@ -238,7 +238,7 @@ class PointNavEnv(gym.Env):
         info = {
             "episode_id": e.episode_id,
             "success": bool(record is not None and record.outcome == "success"),
-            "spl": record.spl if record is not None else (0.0 if e.geodesic_distance else None),
+            "spl": record.spl if record is not None else (0.0 if e.geodesic_length else None),
             "collisions": self._collisions,
             "distance_to_goal": math.hypot(e.goal_xy[0] - x, e.goal_xy[1] - y),
             "path_length": self._path_length,

@@ -84,7 +84,7 @@ def plan_of(episode: Episode, s: SoakSettings) -> EpisodePlan:
     """A real-time episode of the full model on a validation episode."""
     return EpisodePlan(
         episode_id=episode.episode_id, start=(*episode.start_xy, episode.start_yaw), goal=episode.goal_xy,
-        motor=s.robot, geodesic_length=episode.geodesic_distance, success_radius=episode.success_radius,
+        motor=s.robot, geodesic_length=episode.geodesic_length, success_radius=episode.success_radius,
         max_frames=s.max_frames, max_trials=s.max_trials, stop_when_learnt=True,
         success_rule="stop_within" if s.robot == "discrete" else "centre_within", timing="realtime",
         agent=dict(s.agent) or None,

@@ -162,7 +162,7 @@ class Episode:
     start_yaw: float  # [rad] heading, counter-clockwise from +x, in (−π, π]
     goal_position: tuple[float, float, float]  # [m]
     success_radius: float  # [m] goal radius (Habitat goals[0].radius)
-    geodesic_distance: float  # [m] shortest feasible path on the robot's inflated grid
+    geodesic_length: float  # [m] shortest feasible path on the robot's inflated grid (the file's info.geodesic_distance, Habitat's name)
     euclidean_distance: float  # [m] straight line start → goal
     robot: RobotKind  # whose grid the geodesic was measured on
     scene_seed: int  # the seed the scene was generated from
@@ -178,7 +178,7 @@ class Episode:
                 f"start_yaw: expected a heading in (−π, π] rad, got {self.start_yaw}"
             )
         _check_positive(self.success_radius, "success_radius")
-        _check_positive(self.geodesic_distance, "geodesic_distance")
+        _check_positive(self.geodesic_length, "geodesic_length")
         _check_positive(self.euclidean_distance, "euclidean_distance")
         straight = math.dist(self.start_position, self.goal_position)
         if abs(straight - self.euclidean_distance) > 1e-5:
@@ -187,9 +187,9 @@ class Episode:
                 f"({straight:.6f} m apart)"
             )
         # 2 % slack: the grid geodesic's accuracy (geodesic.py).
-        if self.geodesic_distance < 0.98 * self.euclidean_distance:
+        if self.geodesic_length < 0.98 * self.euclidean_distance:
             raise ValueError(
-                f"geodesic_distance: {self.geodesic_distance} m is shorter than the straight "
+                f"geodesic_length (a file's info.geodesic_distance): {self.geodesic_length} m is shorter than the straight "
                 f"line {self.euclidean_distance} m"
             )
         if self.robot not in ROBOTS:
@@ -347,7 +347,7 @@ def sample_episodes(
                 start_yaw=_round_yaw(yaw),
                 goal_position=gp,
                 success_radius=float(settings.success_radius),
-                geodesic_distance=_r(geo),
+                geodesic_length=_r(geo),
                 euclidean_distance=_r(math.dist(sp, gp)),
                 robot=robot,
                 scene_seed=int(scene.seed),
@@ -426,7 +426,7 @@ def sample_random_pairs(
         episodes.append(Episode(
             episode_id=f"{prefix}-{len(episodes):03d}", scene_id=scene.scene_id, start_position=sp,
             start_yaw=_round_yaw(yaw), goal_position=gp, success_radius=float(settings.success_radius),
-            geodesic_distance=max(_r(geo), euclid),  # the grid's value, never below the straight line
+            geodesic_length=max(_r(geo), euclid),  # the grid's value, never below the straight line
             euclidean_distance=euclid, robot=robot,
             scene_seed=int(scene.seed)))
     return episodes
@@ -461,7 +461,7 @@ def episode_by_hand(
         raise ValueError("goal: expected a goal away from the start")
     return Episode(episode_id=episode_id or f"{scene.scene_id}-by-hand", scene_id=scene.scene_id,
                    start_position=sp, start_yaw=_round_yaw(yaw), goal_position=gp,
-                   success_radius=float(success_radius), geodesic_distance=max(_r(geo), euclid),
+                   success_radius=float(success_radius), geodesic_length=max(_r(geo), euclid),
                    euclidean_distance=euclid, robot=robot, scene_seed=int(scene.seed))
 
 
@@ -532,7 +532,7 @@ def episode_to_dict(ep: Episode) -> dict[str, Any]:
         "start_rotation": [round(q, QUAT_DECIMALS) + 0.0 for q in ep.start_rotation],
         "goals": [{"position": [_r(v) for v in ep.goal_position], "radius": _r(ep.success_radius)}],
         "info": {
-            "geodesic_distance": _r(ep.geodesic_distance),
+            "geodesic_distance": _r(ep.geodesic_length),
             "euclidean_distance": _r(ep.euclidean_distance),
         },
         "mbcx": {
@@ -670,7 +670,7 @@ def episode_from_dict(d: Any, where: str = "episode") -> Episode:
             start_yaw=yaw,
             goal_position=goal_pos,
             success_radius=radius,
-            geodesic_distance=geo,
+            geodesic_length=geo,
             euclidean_distance=euc,
             robot=extra["robot"],
             scene_seed=seed,

@@ -373,7 +373,7 @@ def pull_taut(grid: OccupancyGrid, points: np.ndarray, passes: int = 3) -> np.nd
     return _shortcut(grid, p)
 
 
-def geodesic_distance(
+def geodesic_length(
     grid: OccupancyGrid, start_xy: tuple[float, float], goal_xy: tuple[float, float]
 ) -> float:
     """[m] shortest feasible path length from start to goal on the inflated grid; inf if none.

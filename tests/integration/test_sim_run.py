@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from simhost.task.experiment import EpisodePlan, learnt_index, run_episode
-from simhost.world.geodesic import geodesic_distance
+from simhost.world.geodesic import geodesic_length
 from simhost.world.occupancy import occupancy_for_robot
 from simhost.world.scenes import designed_scene
 from simhost.world.sim_body import SimBody, SimBodySettings
@@ -22,7 +22,7 @@ GOAL = tuple(SCENE.metadata["goal"])
 
 
 def plan(robot: str, variant: str, trials: int, frames: int = 500, **extra) -> EpisodePlan:
-    geodesic = geodesic_distance(occupancy_for_robot(SCENE, robot), START[:2], GOAL)
+    geodesic = geodesic_length(occupancy_for_robot(SCENE, robot), START[:2], GOAL)
     return EpisodePlan(
         episode_id=f"designed-{variant}", start=START, goal=GOAL, motor=robot, geodesic_length=geodesic,
         max_frames=frames, max_trials=trials, agent={"variant": variant},

@@ -55,7 +55,7 @@ def test_episode_by_hand_names_what_is_wrong():
     scene = designed_scene("obstacle_between")
     grid = robot_grid(scene, "discrete")
     ep = episode_by_hand(scene, grid, (-2.5, 0.0, 0.0), (2.5, 0.0), "discrete")
-    assert ep.euclidean_distance == pytest.approx(5.0) and ep.geodesic_distance > 5.2  # round the block
+    assert ep.euclidean_distance == pytest.approx(5.0) and ep.geodesic_length > 5.2  # round the block
     with pytest.raises(ValueError, match=r"goal \(0.000, 0.000\): not free for the discrete robot"):
         episode_by_hand(scene, grid, (-2.5, 0.0, 0.0), (0.0, 0.0), "discrete")  # inside the block
     with pytest.raises(ValueError, match=r"start \(40.000, 0.000\): not free"):

@@ -78,16 +78,16 @@ def test_sampled_episodes_follow_the_rules(rooms_eps):
     for e in eps:
         assert is_navigable(grid, *e.start_xy) and is_navigable(grid, *e.goal_xy)
         assert comps.label_at(grid, *e.start_xy) == comps.label_at(grid, *e.goal_xy)
-        assert 1.0 <= e.geodesic_distance <= 30.0
+        assert 1.0 <= e.geodesic_length <= 30.0
         assert e.euclidean_distance == pytest.approx(math.dist(e.start_xy, e.goal_xy), abs=1e-6)
-        assert e.geodesic_distance == pytest.approx(
+        assert e.geodesic_length == pytest.approx(
             GeodesicField(grid, e.goal_xy).distance(*e.start_xy), abs=1e-5
         )
         assert e.start_position[2] == e.goal_position[2] == 0.0
         assert -math.pi < e.start_yaw <= math.pi
         assert e.robot == "discrete" and e.scene_seed == scene.seed
         assert e.success_radius == 0.2
-    ratios = [e.geodesic_distance / e.euclidean_distance for e in eps]
+    ratios = [e.geodesic_length / e.euclidean_distance for e in eps]
     # Easy episodes are rare: each one below 1.1 survived a ≤ 29 % draw.
     assert sum(r < 1.1 for r in ratios) <= 4
 
@@ -98,9 +98,9 @@ def test_ratio_rule_rejects_easy_episodes_in_an_open_room():
     open_room = Scene("open", 0, (0.0, 0.0, 6.0, 6.0), FLAT,
                       obstacles=(Cylinder((3.0, 3.0, 0.5), 0.8, 0.5),))
     grid = occupancy_for_robot(open_room, "discrete")
-    ruled = [e.geodesic_distance / e.euclidean_distance
+    ruled = [e.geodesic_length / e.euclidean_distance
              for e in sample_episodes(open_room, grid, 8, seed=1, robot="discrete")]
-    loose = [e.geodesic_distance / e.euclidean_distance
+    loose = [e.geodesic_length / e.euclidean_distance
              for e in sample_episodes(open_room, grid, 8, seed=1, robot="discrete",
                                       settings=SamplerSettings(min_ratio=1.0))]
     assert sum(r < 1.02 for r in ruled) <= 1
@@ -116,7 +116,7 @@ def test_min_distance_and_islands():
     eps = sample_episodes(scene, grid, 8, seed=2, robot="discrete",
                           settings=SamplerSettings(min_geodesic=3.0, min_ratio=1.0))
     for e in eps:
-        assert e.geodesic_distance >= 3.0
+        assert e.geodesic_length >= 3.0
         assert comps.label_at(grid, *e.goal_xy) != closet
         assert comps.label_at(grid, *e.start_xy) != closet
 
@@ -139,7 +139,7 @@ def test_random_pairs_v12_halve_the_bound_and_stay_connected():
     eps = sample_random_pairs(scene, grid, 6, seed=3, robot="velocity")
     assert len(eps) == 6 and eps == sample_random_pairs(scene, grid, 6, seed=3, robot="velocity")
     for e in eps:  # the scene is far smaller than 10 m: the bound halved until pairs fit
-        assert e.euclidean_distance < 10.0 and e.geodesic_distance >= e.euclidean_distance
+        assert e.euclidean_distance < 10.0 and e.geodesic_length >= e.euclidean_distance
         assert comps.label_at(grid, *e.start_xy) == comps.label_at(grid, *e.goal_xy) != 0
     with pytest.raises(EpisodeSamplingError, match="at least min_euclidean apart"):
         sample_random_pairs(scene, grid, 1, seed=0, robot="velocity",

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from simhost.world.geodesic import GeodesicField, geodesic_distance
+from simhost.world.geodesic import GeodesicField, geodesic_length
 from simhost.task.metrics import path_length
 from simhost.world.occupancy import occupancy_from_scene
 from simhost.world.scene_model import Box, Scene, Texture
@@ -90,10 +90,10 @@ def test_one_wall_detour_within_2_percent(a, b):
     assert path[:, 1].max() > 6.0  # it goes round the end, not through the wall
 
 
-def test_geodesic_distance_is_symmetric_enough():
+def test_geodesic_length_is_symmetric_enough():
     g = grid_of(WALL)
     a, b = (2.0, 4.0), (7.5, 2.5)
-    assert geodesic_distance(g, a, b) == pytest.approx(geodesic_distance(g, b, a), rel=0.01)
+    assert geodesic_length(g, a, b) == pytest.approx(geodesic_length(g, b, a), rel=0.01)
 
 
 def test_unreachable_is_inf():
@@ -101,7 +101,7 @@ def test_unreachable_is_inf():
     g = grid_of(Box((5.0, 5.0, 1.25), (0.05, 5.2, 1.25)))
     f = GeodesicField(g, (8.0, 5.0))
     assert f.distance(2.0, 5.0) == math.inf
-    assert geodesic_distance(g, (2.0, 5.0), (8.0, 5.0)) == math.inf
+    assert geodesic_length(g, (2.0, 5.0), (8.0, 5.0)) == math.inf
     assert np.isinf(f.values[g.world_to_cell(2.0, 5.0)])
     with pytest.raises(ValueError, match="cannot reach"):
         f.path((2.0, 5.0))
@@ -112,11 +112,11 @@ def test_blocked_ends_raise_naming_which():
     with pytest.raises(ValueError, match="^goal .*blocked"):
         GeodesicField(g, (5.0, 3.0))
     with pytest.raises(ValueError, match="^start .*blocked"):
-        geodesic_distance(g, (5.02, 3.0), (8.0, 3.0))
+        geodesic_length(g, (5.02, 3.0), (8.0, 3.0))
     with pytest.raises(ValueError, match="^goal .*blocked"):
-        geodesic_distance(g, (2.0, 3.0), (0.05, 3.0))  # within R of the room's edge
+        geodesic_length(g, (2.0, 3.0), (0.05, 3.0))  # within R of the room's edge
     with pytest.raises(ValueError, match="^start .*outside"):
-        geodesic_distance(g, (-3.0, 3.0), (8.0, 3.0))
+        geodesic_length(g, (-3.0, 3.0), (8.0, 3.0))
 
 
 def test_near_the_goal():

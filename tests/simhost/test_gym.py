@@ -130,13 +130,13 @@ def short_episode(robot: str, episode_id: str, distance: float = 1.5, turn: floa
     `distance` from the goal along that line, heading `turn` [rad] away from the goal: one that a
     trial can end in success."""
     e = next(e for e in standard_dataset(robot) if e.episode_id == episode_id)
-    assert e.geodesic_distance / e.euclidean_distance < 1.01
+    assert e.geodesic_length / e.euclidean_distance < 1.01
     (sx, sy), (gx, gy) = e.start_xy, e.goal_xy
     u = distance / math.hypot(sx - gx, sy - gy)
     start = (gx + u * (sx - gx), gy + u * (sy - gy), e.start_position[2])
     return dataclasses.replace(e, episode_id=f"{episode_id}-short", start_position=start,
                                start_yaw=math.remainder(math.atan2(gy - start[1], gx - start[0]) + turn, math.tau),
-                               geodesic_distance=distance,
+                               geodesic_length=distance,
                                euclidean_distance=math.dist(start, e.goal_position))
 
 

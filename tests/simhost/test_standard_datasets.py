@@ -16,8 +16,8 @@ def test_standard_set_shape(robot: str) -> None:
     episodes = standard_dataset(robot)
     assert len(episodes) >= 100
     assert len({e.scene_id for e in episodes}) >= 14
-    assert all(e.robot == robot and e.geodesic_distance >= 1.0 for e in episodes)
-    assert all(e.geodesic_distance / e.euclidean_distance >= 1.0 for e in episodes)
+    assert all(e.robot == robot and e.geodesic_length >= 1.0 for e in episodes)
+    assert all(e.geodesic_length / e.euclidean_distance >= 1.0 for e in episodes)
 
 
 @pytest.mark.parametrize("robot", ["discrete", "velocity"])
@@ -45,7 +45,7 @@ def test_random_pair_set_regenerates_identically(name: str, index: int) -> None:
                                       id_prefix=f"rnd_{scene.scene_id}")
     stored = [e for e in standard_dataset(name) if e.scene_id == scene.scene_id]
     assert [episode_to_dict(e) for e in regenerated] == [episode_to_dict(e) for e in stored]
-    assert all(e.euclidean_distance >= 0.5 and e.geodesic_distance >= e.euclidean_distance for e in stored)
+    assert all(e.euclidean_distance >= 0.5 and e.geodesic_length >= e.euclidean_distance for e in stored)
 
 
 def test_house_set_covers_the_house_split() -> None:
