@@ -10,9 +10,10 @@ the robot next to the controller:
 
 It needs `protocol` (installed with the controller: `pip install mbcx`, or run from the repo) and
 OpenCV, nothing of the simulator. What it does per trial (`protocol.robot_link.run_realtime_trial`):
-capture a frame and the odometry at 30 Hz, publish it, apply the newest command whose seq is newer
-than the last applied, and stop the motors when no fresh command came for 200 ms (deadman) or
-when the controller vanishes.
+capture a frame and the odometry at 30 Hz, publish it, apply at mid-period the newest command whose
+seq is newer than the last applied, and stop the motors when no fresh command came for 200 ms
+(deadman) or when the controller vanishes: the simulator's body follows the same gate
+(`protocol.realtime_gate`).
 
 Only the velocity motor is implemented (linear, angular in [-1, 1] scaled by `max_linear`,
 `max_angular`); the discrete actions (forward 0.25 m, turn 10°) would need motion primitives that
@@ -34,9 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
+from protocol.capture import Capture
 from protocol.cli_errors import OneLineParser, add_debug_option, run_main
 from protocol.messages import Collision, Command, EpisodeStart, TrialEnd, TrialStart
-from protocol.robot_link import Capture, RealtimeResult, RobotLink, RobotLinkSettings, run_realtime_trial
+from protocol.realtime_gate import RealtimeResult
+from protocol.robot_link import RobotLink, RobotLinkSettings, run_realtime_trial
 from protocol.transport import ZenohSettings
 
 log = logging.getLogger("robot_adapter")

@@ -4,11 +4,9 @@ body and any other body that does not use the simulator host (`docs/protocol.md`
 - `RobotLink`: session, the body's liveliness token, frames out, commands in (the newest kept,
   stale ones counted), control calls, the controller's presence. Zenoh callbacks only decode and
   store under a lock (ZENOH_NOTES.md); the caller's loop waits.
-- `run_realtime_trial`: the real-time loop of a robot: capture and publish at `rate_hz`, apply the
-  newest command whose seq is newer than the last applied while it is fresh (the period it drives
-  ends within `deadman_s` of the capture of the frame it answers), stop the motors (deadman) when
-  none is, never apply a stale one (answering a frame older than that), apply a discrete action
-  once.
+- `run_realtime_trial`: the real-time loop of a robot, by the body-side gate the simulator uses too
+  (`protocol.realtime_gate`: freshness, deadman, stale commands, mid-period application, the end
+  rule).
 
 Taps (`RobotLink.taps`) see every payload sent or received with its time, for recording
 (`protocol.recording`) or profiling, and never change what the link does.
@@ -23,15 +21,16 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable
 
-import numpy as np
 import zenoh
 
+from protocol.capture import Capture
 from protocol.cli_errors import UsageError
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
 from protocol.keys import Keys
 from protocol.rejects import RejectCounter
-from protocol.messages import Ack, Collision, Command, EpisodeStart, Frame, TrialEnd, TrialStart
+from protocol.messages import Ack, Command, EpisodeStart, Frame, TrialEnd, TrialStart
+from protocol.realtime_gate import Clock, EndRule, GateSettings, RealtimeResult, run_gated
 from protocol.transport import PeerPresence, ZenohSettings, declare_alive, open_session
 
 # A tap: (key, payload, direction "out" | "in", perf_counter_ns at the event).
@@ -250,39 +249,6 @@ class RobotLink:
 # --- the real-time loop of a robot ------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class Capture:
-    """What a robot measures at one tick."""
-
-    image: np.ndarray  # uint8 (h, w, 3) RGB or (h, w) mono
-    x: float  # [m] odometry, world frame
-    y: float  # [m]
-    heading: float  # [rad] CCW from +x
-    collision: Collision = field(default_factory=lambda: Collision(hit=False))
-
-
-def frame_of(seq: int, t: float, applied_seq: int, capture: Capture) -> Frame:
-    """The wire frame for one capture (heading wrapped to [-π, π])."""
-    image = np.ascontiguousarray(capture.image, dtype=np.uint8)
-    return Frame(
-        seq=seq, t=t, applied_seq=applied_seq, image=image.tobytes(), w=int(image.shape[1]), h=int(image.shape[0]),
-        encoding="rgb8" if image.ndim == 3 else "mono8", x=float(capture.x), y=float(capture.y),
-        heading=float(math.remainder(capture.heading, math.tau)), collision=capture.collision,
-    )
-
-
-@dataclass
-class RealtimeResult:
-    frames: int = 0
-    applied: int = -1  # seq of the last command applied
-    commands_applied: int = 0
-    deadman_stops: int = 0  # times the motors were stopped for want of a fresh command
-    stale_commands: int = 0  # newer than the last applied, but answering a frame too old to act on
-    late_ticks: int = 0  # ticks that started more than one period late
-    tick_lateness_ms: list[float] = field(default_factory=list)
-    ended_by: str = "max_frames"  # "max_frames" | "stop" | "controller_vanished" | "should_stop"
-
-
 def run_realtime_trial(
     link: RobotLink,
     capture: Callable[[], Capture],
@@ -292,57 +258,16 @@ def run_realtime_trial(
     deadman_s: float = 0.2,
     should_stop: Callable[[], bool] | None = None,
     first_seq: int = 0,
+    apply_phase: float = 0.5,
+    rule: EndRule = EndRule(),
+    clock: Clock = Clock(),
 ) -> RealtimeResult:
-    """One trial in real time (`docs/protocol.md` §4). `capture()` reads the sensors; `drive(c)`
-    sets the motors (None: stop). Returns when `max_frames` were published, when the controller
-    sends `stop`, when `should_stop()` is true, or at once when the controller vanishes (motors
-    stopped). Frame seq starts at `first_seq` (pass the previous trial's last seq + 1 to keep seq
-    increasing over an episode): call after the `trial_start` reply."""
-    if not 0 < rate_hz <= 1000:
-        raise ValueError(f"rate_hz: expected 0 < rate_hz <= 1000, got {rate_hz}")
-    result = RealtimeResult()
-    period = 1.0 / rate_hz
-    link.reset_commands(first_seq)
-    current: Command | None = None
-    current_at = -math.inf  # [s] monotonic capture time (tick) of the frame `current` answers
-    seen = -1  # seq of the newest command looked at (applied, or stale)
-    t0 = time.monotonic()
-    for n in range(max_frames):
-        tick = t0 + n * period
-        now = time.monotonic()
-        if now < tick:
-            time.sleep(tick - now)
-        now = time.monotonic()
-        result.tick_lateness_ms.append((now - tick) * 1e3)
-        if now - tick > period:
-            result.late_ticks += 1
-        if should_stop is not None and should_stop():
-            result.ended_by = "should_stop"
-            break
-        link.publish(frame_of(first_seq + n, now - t0, result.applied, capture()))
-        result.frames += 1
-        fresh, _ = link.latest_command(newer_than=seen)
-        if fresh is not None:
-            seen, captured = fresh.seq, min(now, t0 + (fresh.seq - first_seq) * period)  # never in the future
-            if now + period - captured > deadman_s:
-                result.stale_commands += 1  # a view too old to act on (held up by the network)
-            else:
-                current, current_at, result.applied = fresh, captured, fresh.seq
-                result.commands_applied += 1
-                if fresh.action == "stop":
-                    drive(None)
-                    result.ended_by = "stop"
-                    return result
-        if now + period - current_at > deadman_s:
-            if current is not None:
-                result.deadman_stops += 1
-            current = None
-            if not link.controller.present:
-                drive(None)
-                result.ended_by = "controller_vanished"
-                return result
-        drive(current)
-        if current is not None and current.mode == "discrete":
-            current = None  # a discrete action is applied once
-    drive(None)
-    return result
+    """One trial of a robot in real time, by the gate every body uses (`protocol.realtime_gate`).
+    `capture()` reads the sensors; `drive(c)` sets the motors (None or a `stop`: stopped). Returns
+    after `max_frames` frames, when the trial's end rule ends it (`rule`; by default an applied
+    `stop`), when `should_stop()` is true, or at once when the controller vanishes; the motors are
+    stopped then. Frame seq starts at `first_seq` (pass the previous trial's last seq + 1 to keep
+    seq increasing over an episode): call after the `trial_start` reply."""
+    return run_gated(link, capture, drive, max_frames,
+                     settings=GateSettings(rate_hz=rate_hz, deadman_s=deadman_s, apply_phase=apply_phase),
+                     rule=rule, halt=lambda: drive(None), first_seq=first_seq, should_stop=should_stop, clock=clock)

@@ -13,8 +13,9 @@ own default port is also 7447: give it another (`--listen tcp/127.0.0.1:7448`).
 
 Zenoh callbacks decode and check every ROS message (a bad one is counted by topic and field and
 dropped, never raised) and keep the newest; the real-time loop (`run_realtime_trial`, the same as
-the robot adapter template's) takes the newest image and pose at each tick, and publishes a Twist
-each tick, a zero Twist when the deadman fires or the controller says stop.
+the robot adapter template's and the simulator's: `protocol.realtime_gate`) takes the newest image
+and pose at each tick, and publishes a Twist each period at mid-period, a zero Twist when the
+deadman fires or the controller says stop.
 """
 
 from __future__ import annotations
@@ -43,12 +44,13 @@ from deploy.ros2.rmw_zenoh import (DEFAULT_QOS, PUBLISHER, SENSOR_QOS, SUBSCRIPT
 from deploy.ros2.ros_messages import (IMAGE, ODOMETRY, TWIST, VECTOR3_STAMPED, Pose2D, decode_collision,
                                       decode_image, decode_odometry, encode_twist, type_hash)
 from deploy.robot_adapter import run_episode
+from protocol.capture import Capture
 from protocol.cli_errors import OneLineParser, UsageError, add_debug_option
 from protocol.codec import decode
 from protocol.errors import ProtocolError
 from protocol.messages import Collision, Command, Frame
 from protocol.rejects import RejectCounter
-from protocol.robot_link import Capture, RobotLink, RobotLinkSettings
+from protocol.robot_link import RobotLink, RobotLinkSettings
 from protocol.transport import AddressError, ZenohSettings, declare_alive, open_session
 
 log = logging.getLogger("ros2_adapter")

@@ -42,6 +42,7 @@ from pathlib import Path
 
 import zenoh
 
+from protocol.capture import Capture
 from protocol.codec import decode
 from protocol.host_facts import machine_info
 from protocol.messages import Command, EpisodeStart, TrialStart
@@ -50,7 +51,7 @@ from simhost.evaluation.realtime_meter import seq_of
 from simhost.evaluation.soak import reload_checksum
 from simhost.task.experiment import EpisodePlan, run_episode
 from simhost.task.recovery import ResumeAfterLinkLoss
-from simhost.task.trial import Sensed, TrialRecord
+from simhost.task.trial import TrialRecord
 from simhost.transport.body_link import BodyLink, LinkSettings
 from simhost.transport.launch import controller_process
 from simhost.transport.router import client_config, client_settings, router_process, write_config
@@ -114,7 +115,7 @@ class _StepLog:
         self.robot.step(command)
         self.steps.append((time.monotonic(), None if command is None else command.seq, self.robot.x, self.robot.y))
 
-    def sense(self) -> Sensed:
+    def sense(self) -> Capture:
         return self.robot.sense()
 
 

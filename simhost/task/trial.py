@@ -4,12 +4,9 @@ any link to a controller: `simhost.transport.body_link` (Zenoh, another process)
 benchmark, the sweep, the profiler and the investigation scripts all run their trials here.
 
 Lockstep: frame n is published, the world steps only after command n (docs/protocol.md §4 "Timing").
-Real time: the world steps at `rate_hz` of wall-clock time; the newest command with a newer seq
-wins. A command drives the robot only while fresh: until the period it drives would end more
-than `deadman_s` after the frame it answers was captured; with no fresh command the robot is
-stopped (deadman). So the robot never moves on a view older than `deadman_s`, and a command
-that arrives later than that (held up by the network, e.g. across a partition) is stale: counted,
-never applied.
+Real time: the world steps at `rate_hz` of wall-clock time under the body-side gate a robot's link
+uses too (`protocol.realtime_gate`: freshness by capture time, the deadman stop, stale commands,
+mid-period application, the end rule), so the simulator is only a different body.
 """
 
 from __future__ import annotations
@@ -19,23 +16,12 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, Literal, Protocol
 
-import numpy as np
-
-from protocol.messages import Ack, Collision, Command, EpisodeStart, Frame, TrialEnd, TrialStart
+from protocol.capture import Capture, frame_of
+from protocol.messages import Ack, Command, EpisodeStart, Frame, TrialEnd, TrialStart
+from protocol.realtime_gate import Clock, EndRule, GateSettings, run_gated
 from protocol.robot_link import LinkError as BodyError
 from simhost.task.metrics import SuccessRule
 from simhost.task import metrics
-
-
-@dataclass(frozen=True)
-class Sensed:
-    """What a body measures after a step (or at reset)."""
-
-    image: np.ndarray  # uint8 (h, w, 3) RGB, or (h, w) mono
-    x: float  # [m] world
-    y: float  # [m] world
-    heading: float  # [rad] world, [-π, π]
-    collision: Collision
 
 
 class Body(Protocol):
@@ -48,7 +34,7 @@ class Body(Protocol):
     def step(self, command: Command | None) -> None:
         """Advance one control period under `command` (None: stop, deadman)."""
 
-    def sense(self) -> Sensed: ...
+    def sense(self) -> Capture: ...
 
 
 class _Presence(Protocol):
@@ -133,23 +119,16 @@ class TrialRecord:
         return metrics.spl(self.outcome == "success", self.spec.geodesic_length, self.path_length)
 
 
-def _frame(seq: int, t: float, applied: int, sensed: Sensed) -> Frame:
-    image = np.ascontiguousarray(sensed.image, dtype=np.uint8)
-    return Frame(
-        seq=seq, t=t, applied_seq=applied, image=image.tobytes(), w=image.shape[1], h=image.shape[0],
-        encoding="rgb8" if image.ndim == 3 else "mono8", x=float(sensed.x), y=float(sensed.y),
-        heading=float(math.remainder(sensed.heading, math.tau)), collision=sensed.collision,
-    )
-
-
-def _within(sensed: Sensed, spec: TrialSpec) -> bool:
-    """The trial ends here (metrics.py "centre_within", "end_within")."""
+def end_rule(spec: TrialSpec) -> EndRule:
+    """Where the trial ends (metrics.py's table): on a stop under "stop_within", else when the centre
+    is within the success radius ("centre_within") or the stop radius ("end_within")."""
+    if spec.success_rule == "stop_within":
+        return EndRule(on_stop=True)
     radius = spec.stop_radius if spec.success_rule == "end_within" and spec.stop_radius else spec.success_radius
-    return spec.success_rule != "stop_within" and \
-        math.hypot(sensed.x - spec.goal[0], sensed.y - spec.goal[1]) <= radius
+    return EndRule(on_stop=False, goal=spec.goal, radius=radius)
 
 
-def _out_of_frames(record: TrialRecord, sensed: Sensed, spec: TrialSpec) -> None:
+def _out_of_frames(record: TrialRecord, sensed: Capture, spec: TrialSpec) -> None:
     """The last frame went by: "end_within" still scores the final position (V11); else a timeout."""
     distance = math.hypot(sensed.x - spec.goal[0], sensed.y - spec.goal[1])
     if spec.success_rule == "end_within" and distance <= spec.success_radius:
@@ -158,7 +137,7 @@ def _out_of_frames(record: TrialRecord, sensed: Sensed, spec: TrialSpec) -> None
         record.reason = f"{spec.max_frames} frames without success"
 
 
-def _stop(record: TrialRecord, sensed: Sensed, spec: TrialSpec) -> None:
+def _stop(record: TrialRecord, sensed: Capture, spec: TrialSpec) -> None:
     """The controller said stop (metrics.py "stop_within"): success within the radius, else a failure."""
     distance = math.hypot(sensed.x - spec.goal[0], sensed.y - spec.goal[1])
     if distance <= spec.success_radius:
@@ -168,7 +147,7 @@ def _stop(record: TrialRecord, sensed: Sensed, spec: TrialSpec) -> None:
 
 
 def run_trial(link: Link, body: Body, spec: TrialSpec, first_seq: int = 0,
-              should_stop: Callable[[], bool] | None = None) -> TrialRecord:
+              should_stop: Callable[[], bool] | None = None, clock: Clock = Clock()) -> TrialRecord:
     """Run one trial and tell the controller its end; returns the record (never raises BodyError:
     a controller that fails mid-trial makes the trial `aborted` with the reason).
 
@@ -190,7 +169,7 @@ def run_trial(link: Link, body: Body, spec: TrialSpec, first_seq: int = 0,
         else:
             if should_stop is not None:
                 raise ValueError("should_stop: lockstep trials only")
-            _realtime(link, body, spec, record, sensed, first_seq)
+            _realtime(link, body, spec, record, sensed, first_seq, clock)
     except BodyError as exc:
         record.outcome, record.reason, record.link_error = "aborted", str(exc), True
         body.step(None)  # the robot stops
@@ -214,7 +193,7 @@ def run_trial(link: Link, body: Body, spec: TrialSpec, first_seq: int = 0,
     return record
 
 
-def _after_step(body: Body, record: TrialRecord, command: Command | None) -> Sensed:
+def _after_step(body: Body, record: TrialRecord, command: Command | None) -> Capture:
     body.step(command)
     sensed = body.sense()
     record.frames += 1
@@ -226,18 +205,19 @@ def _after_step(body: Body, record: TrialRecord, command: Command | None) -> Sen
     return sensed
 
 
-def _lockstep(link: Link, body: Body, spec: TrialSpec, record: TrialRecord, sensed: Sensed, seq: int,
+def _lockstep(link: Link, body: Body, spec: TrialSpec, record: TrialRecord, sensed: Capture, seq: int,
               should_stop: Callable[[], bool] | None) -> None:
+    rule = end_rule(spec)
     applied = -1
     dt = 1.0 / spec.rate_hz
     for n in range(spec.max_frames):
-        if _within(sensed, spec):
+        if rule.ends_at(sensed):
             record.outcome, record.reason = "success", "centre within the success radius"
             return
-        frame = _frame(seq + n, n * dt, applied, sensed)
+        frame = frame_of(seq + n, n * dt, applied, sensed)
         command = link.exchange(frame)
         record.commands.append((command.seq, command.action or "", command.linear, command.angular))
-        if command.action == "stop" and spec.success_rule == "stop_within":
+        if rule.ends_on(command):
             _stop(record, sensed, spec)
             return
         if should_stop is not None and should_stop():
@@ -245,58 +225,35 @@ def _lockstep(link: Link, body: Body, spec: TrialSpec, record: TrialRecord, sens
             return
         sensed = _after_step(body, record, command)
         applied = seq + n
-    if _within(sensed, spec):
+    if rule.ends_at(sensed):
         record.outcome, record.reason = "success", "centre within the success radius"
     else:
         _out_of_frames(record, sensed, spec)
 
 
-def _realtime(link: Link, body: Body, spec: TrialSpec, record: TrialRecord, sensed: Sensed, seq: int) -> None:
-    period = 1.0 / spec.rate_hz
-    t0 = time.monotonic()
-    applied = -1  # seq of the command applied last
-    seen = -1  # seq of the newest command looked at (applied, or stale)
-    current: Command | None = None
-    current_at = -math.inf  # [s] when the frame `current` answers was captured (its tick, monotonic)
-    for n in range(spec.max_frames):
-        tick = t0 + n * period
-        now = time.monotonic()
-        if now < tick:
-            time.sleep(tick - now)
-        now = time.monotonic()
-        record.tick_jitter_ms.append((now - tick) * 1000.0)
-        if now - tick > period:
-            record.late_ticks += 1
-        if _within(sensed, spec):
-            record.outcome, record.reason = "success", "centre within the success radius"
-            return
-        link.publish(_frame(seq + n, now - t0, applied, sensed))
-        # The motors take the newest command at mid-period, as a motor driver applies a command
-        # when it arrives: an answer to this frame that comes within half a period acts at once.
-        apply_at = tick + spec.apply_phase * period
-        if time.monotonic() < apply_at:
-            time.sleep(apply_at - time.monotonic())
-        now = time.monotonic()
-        fresh, _ = link.latest_command(newer_than=seen)  # the link drops the last trial's
-        if fresh is not None:
-            seen, captured = fresh.seq, min(now, t0 + (fresh.seq - seq) * period)  # never in the future
-            if now + period - captured > spec.deadman_s:
-                record.stale_commands += 1  # answers a view too old to act on
-            else:
-                current, current_at, applied = fresh, captured, fresh.seq
-                record.commands.append((fresh.seq, fresh.action or "", fresh.linear, fresh.angular))
-                if fresh.action == "stop" and spec.success_rule == "stop_within":
-                    _stop(record, sensed, spec)
-                    return
-        if now + period - current_at > spec.deadman_s:
-            if current is not None:
-                record.deadman_stops += 1
-                record.deadman_at = now
-            current = None
-            if not link.controller.present:
-                body.step(None)
-                raise BodyError(f"robot {link.settings.robot}: the controller vanished at frame {seq + n}; robot stopped")
-        sensed = _after_step(body, record, current)
-        if current is not None and current.mode == "discrete":
-            current = None  # a discrete action is applied once
-    _out_of_frames(record, sensed, spec)
+def _realtime(link: Link, body: Body, spec: TrialSpec, record: TrialRecord, sensed: Capture, seq: int,
+              clock: Clock) -> None:
+    rule = end_rule(spec)
+    state = [sensed]  # what the body senses now: the frame the gate publishes next
+
+    def drive(command: Command | None) -> None:
+        if command is not None and (not record.commands or record.commands[-1][0] != command.seq):
+            record.commands.append((command.seq, command.action or "", command.linear, command.angular))
+        if command is not None and rule.ends_on(command):
+            _stop(record, state[0], spec)
+        else:
+            state[0] = _after_step(body, record, command)
+
+    result = run_gated(link, lambda: state[0], drive, spec.max_frames, rule=rule, first_seq=seq, clock=clock,
+                       settings=GateSettings(rate_hz=spec.rate_hz, deadman_s=spec.deadman_s,
+                                             apply_phase=spec.apply_phase))
+    record.deadman_stops, record.deadman_at = result.deadman_stops, result.deadman_at
+    record.stale_commands, record.late_ticks = result.stale_commands, result.late_ticks
+    record.tick_jitter_ms = result.tick_lateness_ms
+    if result.ended_by == "controller_vanished":
+        raise BodyError(f"robot {link.settings.robot}: the controller vanished at frame {seq + result.frames - 1};"
+                        " robot stopped")
+    if result.ended_by == "within":
+        record.outcome, record.reason = "success", "centre within the success radius"
+    elif result.ended_by == "max_frames":
+        _out_of_frames(record, state[0], spec)

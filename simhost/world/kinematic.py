@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from protocol.capture import Capture
 from protocol.messages import Collision, Command
-from simhost.task.trial import Sensed
 
 Rect = tuple[float, float, float, float]  # [m] (x_min, y_min, x_max, y_max)
 
@@ -141,5 +141,5 @@ class KinematicRobot:
         image = np.where(wall[..., None], wall_rgb[None, :, :], image)
         return np.clip(image, 0, 255).astype(np.uint8)
 
-    def sense(self) -> Sensed:
-        return Sensed(image=self.render(), x=self.x, y=self.y, heading=self.yaw, collision=self.collision)
+    def sense(self) -> Capture:
+        return Capture(image=self.render(), x=self.x, y=self.y, heading=self.yaw, collision=self.collision)

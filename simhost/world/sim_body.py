@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from protocol.capture import Capture
 from protocol.messages import Collision, Command
 from simhost.world.robots import (COLLISION_SENSORS, VELOCITY_PROFILES, DiscreteRobot, DiscreteSettings, MotorCommand,
                                   VelocityRobot, VelocitySettings, velocity_profile)
 from simhost.world.scene_model import Scene
-from simhost.task.trial import Sensed
 from simhost.world.engine import World, WorldSettings
 from simhost.world.render_cache import RenderCache
 
@@ -90,13 +90,13 @@ class SimBody:
         c = self.robot.step().collision
         self._collision = Collision(hit=c.hit, direction=c.direction, force=c.force)
 
-    def sense(self) -> Sensed:
+    def sense(self) -> Capture:
         x, y, heading = self.robot.pose()
         if self.settings.camera:
             image = self.robot.render(self.settings.width, self.settings.height, self.settings.fov_deg)
         else:
             image = _BLIND
-        return Sensed(image=image, x=x, y=y, heading=heading, collision=self._collision)
+        return Capture(image=image, x=x, y=y, heading=heading, collision=self._collision)
 
     def close(self) -> None:
         self.world.close()

@@ -9,10 +9,11 @@ from pathlib import Path
 
 import pytest
 
+from protocol.capture import frame_of
 from protocol.codec import decode, encode
 from protocol.messages import Command, EpisodeStart, Frame, TrialStart
 from simhost.world.kinematic import KinematicRobot, KinematicSettings, room_with_obstacle
-from simhost.task.trial import TrialSpec, run_trial, _frame
+from simhost.task.trial import TrialSpec, run_trial
 from tests.processes import body_link, controller_process, new_endpoint, wait_until
 
 START = (1.0, 3.0, 0.0)
@@ -79,7 +80,7 @@ def test_duplicate_frame_answered_from_cache(tmp_path: Path) -> None:
         robot.reset(*START)
         commands = []
         for seq in range(40):
-            frame = _frame(seq, seq / 30, seq - 1, robot.sense())
+            frame = frame_of(seq, seq / 30, seq - 1, robot.sense())
             command = link.exchange(frame)
             commands.append(command)
             if seq % 10 == 5:  # the body resends this frame: the answer must be the same command
@@ -88,10 +89,10 @@ def test_duplicate_frame_answered_from_cache(tmp_path: Path) -> None:
             robot.step(command)
         # Stale frames (seq going back) are dropped, not answered; a good frame after them is.
         assert wait_until(lambda: len(received) == 40 + 4)
-        link.publish(_frame(3, 2.0, 2, robot.sense()))
+        link.publish(frame_of(3, 2.0, 2, robot.sense()))
         time.sleep(0.3)
         assert len(received) == 44, "no answer to a frame whose seq went back"
-        assert link.exchange(_frame(40, 2.0, 39, robot.sense())).seq == 40
+        assert link.exchange(frame_of(40, 2.0, 39, robot.sense())).seq == 40
         tap.undeclare()
         received = [r for r in received if decode(r).seq < 40]
     by_seq: dict[int, list[Command]] = {}
@@ -119,7 +120,7 @@ def test_malformed_input_dropped_and_counted(tmp_path: Path) -> None:
         replies = list(link.session.get(link.keys.control, payload=b"\x81\xa1v\x01", timeout=5))
         assert replies and replies[0].err is not None and b"type" in replies[0].err.payload.to_bytes()
         # The controller still answers good frames.
-        command = link.exchange(_frame(0, 0.0, -1, robot.sense()))
+        command = link.exchange(frame_of(0, 0.0, -1, robot.sense()))
         assert command.seq == 0 and command.mode == "discrete"
     text = log.read_text()
     assert "dropped frame message" in text

@@ -56,9 +56,9 @@ def test_realtime_controller_answers_newest_frame_at_its_rate(tmp_path: Path) ->
     answer for a recent frame, and counts the frames it replaced (telemetry)."""
     import time
 
+    from protocol.capture import frame_of
     from protocol.codec import decode
     from protocol.messages import Command, Telemetry, TrialStart
-    from simhost.task.trial import _frame
 
     endpoint = new_endpoint()
     robot = KinematicRobot(room_with_obstacle(), KinematicSettings(motor="velocity"))
@@ -76,7 +76,7 @@ def test_realtime_controller_answers_newest_frame_at_its_rate(tmp_path: Path) ->
         started = time.monotonic()
         seq = 0
         while time.monotonic() - started < 2.0:
-            link.publish(_frame(seq, time.monotonic() - started, -1, sensed))
+            link.publish(frame_of(seq, time.monotonic() - started, -1, sensed))
             seq += 1
             time.sleep(1 / 150)
         time.sleep(0.2)

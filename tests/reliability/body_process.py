@@ -15,9 +15,10 @@ import json
 import sys
 import time
 
+from protocol.capture import frame_of
 from protocol.messages import EpisodeStart, TrialEnd, TrialStart
 from simhost.transport.body_link import BodyLink, LinkSettings
-from simhost.task.trial import _frame, run_trial
+from simhost.task.trial import run_trial
 from tests.reliability.helpers import GOAL, link_zenoh, robot, spec
 
 FRAMES = 100
@@ -38,7 +39,7 @@ def partial_trial(link: BodyLink, body, trial: int, frames: int) -> list[int]:
     body.reset(*s.start)
     seqs = []
     for seq in range(frames):
-        command = link.exchange(_frame(seq, seq / 30, seq - 1, body.sense()))
+        command = link.exchange(frame_of(seq, seq / 30, seq - 1, body.sense()))
         seqs.append(command.seq)
         body.step(command)
     return seqs

@@ -18,13 +18,13 @@ from pathlib import Path
 
 import zenoh
 
+from protocol.capture import frame_of
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
 from protocol.messages import Command, EpisodeStart, Frame, Telemetry, TrialEnd, TrialStart
 from protocol.transport import ZenohSettings
 from protocol.rejects import MAX_KINDS, OTHER
 from simhost.transport.body_link import BodyLink, LinkSettings
-from simhost.task.trial import _frame
 from tests.processes import body_link, controller_process, new_endpoint, wait_until
 from tests.reliability.fuzz import by_kind, hostile_payloads, special_frames
 from tests.reliability.helpers import GOAL, open_peer, robot, stop_and_read_exit, wait_connected
@@ -94,13 +94,13 @@ def test_controller_survives_and_counts_hostile_frames_and_control_requests(tmp_
         body = robot()
         body.reset(1.0, 3.0, 0.0)
         for seq in range(5):
-            command = link.exchange(_frame(seq, seq / 30, seq - 1, body.sense()))
+            command = link.exchange(frame_of(seq, seq / 30, seq - 1, body.sense()))
             assert command.seq == seq
-        link.publish(_frame(2, 0.2, 1, body.sense()))  # seq back: refused, not answered
+        link.publish(frame_of(2, 0.2, 1, body.sense()))  # seq back: refused, not answered
         expected_total = len(frames) + N + 1
         seq = 5
         while not (telemetry and telemetry[-1].rejected >= expected_total) and time.monotonic() - started < 120:
-            link.exchange(_frame(seq, seq / 30, seq - 1, body.sense()))  # in order after everything before it
+            link.exchange(frame_of(seq, seq / 30, seq - 1, body.sense()))  # in order after everything before it
             seq += 1
             time.sleep(0.05)
         assert telemetry[-1].rejected == expected_total, (telemetry[-1].rejected, expected_total)

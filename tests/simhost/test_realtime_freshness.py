@@ -12,8 +12,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from protocol.messages import Ack, Collision, Command
-from protocol.robot_link import Capture, run_realtime_trial
-from simhost.task.trial import Sensed, TrialSpec, run_trial
+from protocol.capture import Capture
+from protocol.robot_link import run_realtime_trial
+from simhost.task.trial import TrialSpec, run_trial
 
 CUT = range(10, 26)  # frames published while the scripted link is silent
 HELD = 9  # the command answering frame 9 is held up and delivered when the link comes back
@@ -71,8 +72,8 @@ class LoggedBody:
     def step(self, command: Command | None) -> None:
         self.driven.append(None if command is None else command.seq)
 
-    def sense(self) -> Sensed:
-        return Sensed(np.zeros((8, 8, 3), np.uint8), 0.0, 0.0, 0.0, Collision(hit=False))
+    def sense(self) -> Capture:
+        return Capture(np.zeros((8, 8, 3), np.uint8), 0.0, 0.0, 0.0, Collision(hit=False))
 
 
 def test_the_simulators_loop_never_applies_a_held_up_command_and_stops_meanwhile() -> None:

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from protocol.capture import Capture
 from protocol.messages import Collision, EpisodeStart
 from simhost.task.metrics import VELOCITY_STOP_RADIUS, success_rule_for
-from simhost.task.trial import Sensed, TrialSpec, run_trial
+from simhost.task.trial import TrialSpec, run_trial
 from simhost.transport.inproc import InprocLink
 
 GOAL = (0.0, 0.0)
@@ -27,8 +28,8 @@ class Scripted:
     def step(self, command) -> None:
         self.n = min(self.n + 1, len(self.distances) - 1)
 
-    def sense(self) -> Sensed:
-        return Sensed(np.zeros((1, 1, 3), np.uint8), self.distances[self.n], 0.0, 0.0, Collision(hit=False))
+    def sense(self) -> Capture:
+        return Capture(np.zeros((1, 1, 3), np.uint8), self.distances[self.n], 0.0, 0.0, Collision(hit=False))
 
 
 def trial(distances: list[float], rule: str, stop_radius: float | None, frames: int):
