@@ -1,8 +1,8 @@
 """`mbcx/PointNav-v0`: point-goal navigation on the simulated robots, as a Gymnasium environment.
 
-One Gymnasium episode is one trial of the task (`simhost.task.trial.run_trial`, the loop `simhost
-run` uses, so success, the frame limit, SPL and collisions follow its rules exactly): the robot
-starts at the episode's start pose and must reach the goal.
+One Gymnasium episode is one trial of the task, stepped here (`simhost.task.trial.Trial`, the trial
+`simhost run` drives, so success, the frame limit, SPL and collisions follow its rules exactly):
+the robot starts at the episode's start pose and must reach the goal.
 
 =============================  ===================================  ==========================================
 observation                    space                                meaning
@@ -50,12 +50,12 @@ import numpy as np
 from gymnasium import spaces
 
 from controller.profiles import PROFILES
-from protocol.messages import CHANNELS, Collision, Command, Frame
-from simhost.gym.trial_runner import TrialRunner
+from protocol.capture import Capture
+from protocol.messages import Collision, Command, Frame
 from simhost.task.datasets import standard_dataset
 from simhost.task.episodes import Episode, read_dataset
 from simhost.task.metrics import MAX_FRAMES, success_rule_for
-from simhost.task.trial import TrialRecord, TrialSpec
+from simhost.task.trial import Trial, TrialSpec
 from simhost.world.scene_ids import load_scene
 from simhost.world.sim_body import SimBody, SimBodySettings
 
@@ -103,25 +103,20 @@ class PointNavEnv(gym.Env):
         })
         self.action_space = (spaces.Discrete(4) if robot == "discrete"
                              else spaces.Box(-1.0, 1.0, (2,), np.float64))
-        self._runner = TrialRunner()
         self._body: SimBody | None = None
         self._scene_id: str | None = None
         self._episode: Episode | None = None
         self._trials: dict[str, int] = {}  # trials started per episode id
-        self._next_seq = 0
-        self._frame: Frame | None = None
-        self._record: TrialRecord | None = None
-        self._path_length = 0.0
-        self._collisions = 0
+        self._next_seq = 0  # seqs keep increasing over the environment's trials, as in an episode of `simhost run`
+        self._trial: Trial | None = None
+        self._frame: Frame | None = None  # the frame the next action answers; None once the trial has ended
         self._last_obs: dict | None = None
         self._state: tuple[float, float, float, Collision] | None = None  # x, y, heading, collision observed
-        self._first_seq = 0
 
     # --- Gymnasium API -----------------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        self._runner.abort()
         episode = self._choose(options or {})
         if self._body is None or self._scene_id != episode.scene_id:
             if self._body is not None:
@@ -134,32 +129,20 @@ class PointNavEnv(gym.Env):
                          goal=episode.goal_xy, success_radius=episode.success_radius, max_frames=self.max_frames,
                          success_rule=self.success_rule, stop_radius=self.stop_radius,  # type: ignore[arg-type]
                          geodesic_length=episode.geodesic_distance)
-        self._record, self._path_length, self._collisions = None, 0.0, 0
-        self._frame, self._first_seq = None, self._next_seq
-        result = self._runner.start(self._body, spec, first_seq=self._next_seq)
-        if isinstance(result, TrialRecord):  # ended before its first frame (started inside the radius)
-            self._finish(result)
-            return self._fresh(), self._info()
-        self._frame = result
-        self._last_obs = self._observation(result)
+        self._trial = Trial(self._body, spec, first_seq=self._next_seq)
+        self._went_on(self._trial.reset())  # None: it ended at once (started inside the radius)
         return self._fresh(), self._info()
 
     def step(self, action):
-        if self._episode is None or self._frame is None or self._record is not None:
+        trial, frame = self._trial, self._frame
+        if trial is None or frame is None:
             raise RuntimeError("step: call reset() first (the episode has ended)")
-        frame = self._frame
-        result = self._runner.act(self._command(frame.seq, action))
-        if isinstance(result, TrialRecord):
-            self._finish(result)
-            record = result
-            terminated = record.outcome in ("success", "aborted")
-            truncated = record.outcome == "timeout"
-            return self._fresh(), float(record.outcome == "success"), terminated, truncated, self._info()
-        self._path_length += math.hypot(result.x - frame.x, result.y - frame.y)
-        self._collisions += int(result.collision.hit)
-        self._frame = result
-        self._last_obs = self._observation(result)
-        return self._fresh(), 0.0, False, False, self._info()
+        self._went_on(trial.step(self._command(frame.seq, action)))
+        if self._frame is not None:
+            return self._fresh(), 0.0, False, False, self._info()
+        outcome = trial.record.outcome
+        return self._fresh(), float(outcome == "success"), outcome in ("success", "aborted"), outcome == "timeout", \
+            self._info()
 
     def render(self):
         if self.render_mode == "rgb_array" and self._last_obs is not None:
@@ -167,7 +150,7 @@ class PointNavEnv(gym.Env):
         return None
 
     def close(self) -> None:
-        self._runner.abort()
+        self._trial = self._frame = None
         if self._body is not None:
             self._body.close()
             self._body = None
@@ -206,43 +189,39 @@ class PointNavEnv(gym.Env):
         assert self._last_obs is not None
         return {key: value.copy() for key, value in self._last_obs.items()}
 
-    def _observation(self, frame: Frame) -> dict:
-        image = np.frombuffer(frame.image, dtype=np.uint8).reshape(frame.h, frame.w, CHANNELS[frame.encoding])
-        return self._observe(image, frame.x, frame.y, frame.heading, frame.collision)
-
-    def _observe(self, image: np.ndarray, x: float, y: float, heading: float, collision: Collision) -> dict:
+    def _went_on(self, frame: Frame | None) -> None:
+        """The trial has moved on to `frame` (None: it has ended). Observe what the body sensed last:
+        the frame's content, or at the end the final state (the last frame's after a stop, else the
+        state after the last step)."""
+        assert self._trial is not None
+        self._frame = frame
+        if frame is None:
+            self._next_seq = self._trial.record.next_seq
+        sample: Capture = self._trial.sample
+        x, y, collision = float(sample.x), float(sample.y), sample.collision
+        heading = math.remainder(sample.heading, math.tau)  # as the frame carries it
         gx, gy = self._episode.goal_xy  # type: ignore[union-attr]
         distance = min(math.hypot(gx - x, gy - y), MAX_DISTANCE)
         angle = relative_angle(math.atan2(gy - y, gx - x), heading)
         push = relative_angle(collision.direction, heading) if collision.hit else 0.0
-        self._state = (x, y, math.remainder(heading, math.tau), collision)
-        return {"rgb": np.ascontiguousarray(image, dtype=np.uint8),
-                "pointgoal_with_gps_compass": np.array([distance, angle], np.float32),
-                "collision": np.array([1.0 if collision.hit else 0.0, push], np.float32)}
-
-    def _finish(self, record: TrialRecord) -> None:
-        """The trial ended. The final observation is the body's last state: the last frame's after a
-        stop, else the state after the last step (no frame is sent of it: the body is sensed again)."""
-        self._record = record
-        assert self._body is not None
-        if record.frames == len(record.commands):  # a step followed the last frame (or no frame was sent)
-            sensed = self._body.sense()
-            self._last_obs = self._observe(sensed.image, sensed.x, sensed.y, sensed.heading, sensed.collision)
-        self._next_seq = record.next_seq
-        self._path_length, self._collisions = record.path_length, record.collisions
+        self._state = (x, y, heading, collision)
+        self._last_obs = {"rgb": np.ascontiguousarray(sample.image, dtype=np.uint8),
+                          "pointgoal_with_gps_compass": np.array([distance, angle], np.float32),
+                          "collision": np.array([1.0 if collision.hit else 0.0, push], np.float32)}
 
     def _info(self) -> dict:
-        e, record = self._episode, self._record
-        assert e is not None and self._state is not None
+        e, trial = self._episode, self._trial
+        assert e is not None and trial is not None and self._state is not None
+        record = trial.record if trial.done else None
         x, y, heading, collision = self._state
         info = {
             "episode_id": e.episode_id,
             "success": bool(record is not None and record.outcome == "success"),
             "spl": record.spl if record is not None else (0.0 if e.geodesic_distance else None),
-            "collisions": self._collisions,
+            "collisions": trial.record.collisions,
             "distance_to_goal": math.hypot(e.goal_xy[0] - x, e.goal_xy[1] - y),
-            "path_length": self._path_length,
-            "frames": record.frames if record is not None else self._frame.seq - self._first_seq,  # type: ignore[union-attr]
+            "path_length": trial.record.path_length,
+            "frames": trial.record.frames,
             "pose": (x, y, heading),
             "goal": tuple(e.goal_xy),
             "success_radius": e.success_radius,

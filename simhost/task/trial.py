@@ -1,7 +1,9 @@
-"""One trial over the protocol, for any body that can sense and step (pybullet or kinematic), over
-any link to a controller: `simhost.transport.body_link` (Zenoh, another process) or
-`simhost.transport.inproc` (this process). This is the one trial loop: `simhost run`, the
-benchmark, the sweep, the profiler and the investigation scripts all run their trials here.
+"""One trial of a body that can sense and step (pybullet or kinematic): `Trial`, stepped and judged
+step by step, and `run_trial`, its driver over any link to a controller
+(`simhost.transport.body_link`: Zenoh, another process; `simhost.transport.inproc`: this process).
+`simhost run`, the benchmark, the sweep, the profiler and the investigation scripts run their
+trials through `run_trial`; the Gymnasium environment (`simhost.gym.pointnav`) steps a `Trial`
+itself, so both judge a trial by the same rules.
 
 Lockstep: frame n is published, the world steps only after command n (docs/protocol.md §4 "Timing").
 Real time: the world steps at `rate_hz` of wall-clock time under the body-side gate a robot's link
@@ -128,53 +130,127 @@ def end_rule(spec: TrialSpec) -> EndRule:
     return EndRule(on_stop=False, goal=spec.goal, radius=radius)
 
 
-def _out_of_frames(record: TrialRecord, sensed: Capture, spec: TrialSpec) -> None:
-    """The last frame went by: "end_within" still scores the final position (V11); else a timeout."""
-    distance = math.hypot(sensed.x - spec.goal[0], sensed.y - spec.goal[1])
-    if spec.success_rule == "end_within" and distance <= spec.success_radius:
-        record.outcome, record.reason = "success", f"final position {distance:.2f} m from the goal"
-    else:
-        record.reason = f"{spec.max_frames} frames without success"
+class Trial:
+    """One trial of `body`, judged step by step (dm_control's Task, Gymnasium's `step`).
 
+    `reset()` puts the robot at the start and returns the first frame; `step(command)` drives one
+    period under `command` (None: stopped, the deadman) and returns the next frame, or None once
+    the trial has ended; `record` says how it went (`TrialRecord`: outcome and reason, path,
+    headings, collisions, commands, SPL) and `sample` is what the body sensed last (the next
+    frame's content, or the final state). A driver paces it (`run_trial`, the Gymnasium env).
 
-def _stop(record: TrialRecord, sensed: Capture, spec: TrialSpec) -> None:
-    """The controller said stop (metrics.py "stop_within"): success within the radius, else a failure."""
-    distance = math.hypot(sensed.x - spec.goal[0], sensed.y - spec.goal[1])
-    if distance <= spec.success_radius:
-        record.outcome, record.reason = "success", f"stop {distance:.2f} m from the goal"
-    else:
-        record.outcome, record.reason = "aborted", f"stopped {distance:.2f} m from the goal"
+    The judge (metrics.py's table): the trial ends as a success when the centre comes within the
+    end rule's radius ("centre_within", "end_within"), at a `stop` under "stop_within" (a success
+    within the success radius, else `aborted`), at `max_frames` frames (a timeout; "end_within"
+    scores the final position), or when `should_stop()`, asked after each command before the body
+    acts on it, is true (`aborted`, "stopped by the caller"). Frames carry lockstep's stamps: seq
+    `first_seq` + n, time n / `rate_hz`, the seq of the frame stepped last as `applied_seq`.
+    """
+
+    def __init__(self, body: Body, spec: TrialSpec, first_seq: int = 0,
+                 should_stop: Callable[[], bool] | None = None, clock: Callable[[], float] = time.monotonic) -> None:
+        self.body, self.spec, self.first_seq = body, spec, first_seq
+        self.rule = end_rule(spec)
+        self.record = TrialRecord(spec)
+        self.done = False
+        self._should_stop, self._clock = should_stop, clock
+        self._sample: Capture | None = None
+
+    @property
+    def sample(self) -> Capture:
+        if self._sample is None:
+            raise RuntimeError("sample: reset() the trial first")
+        return self._sample
+
+    def reset(self) -> Frame | None:
+        self.body.reset(*self.spec.start)
+        self._sense()
+        return self._judge()
+
+    def step(self, command: Command | None) -> Frame | None:
+        if self.done or self._sample is None:
+            raise RuntimeError(f"step: trial {self.spec.episode_id}#{self.spec.trial} has ended"
+                               f" ({self.record.outcome}) or was never reset")
+        record = self.record
+        if command is not None and (not record.commands or record.commands[-1][0] != command.seq):
+            record.commands.append((command.seq, command.action or "", command.linear, command.angular))
+        if command is not None and self.rule.ends_on(command):
+            return self._stop()
+        if self._should_stop is not None and self._should_stop():
+            return self._end("aborted", "stopped by the caller")
+        self.body.step(command)
+        record.frames += 1
+        sample = self._sense()
+        if sample.collision.hit:
+            record.collision_points.append((sample.x, sample.y))
+        return self._judge()
+
+    def abort(self, reason: str, link_error: bool = False) -> None:
+        """End the trial from outside: `aborted` for `reason` (`link_error`: the link to the controller failed)."""
+        self._end("aborted", reason)
+        self.record.link_error = link_error
+
+    def _sense(self) -> Capture:
+        sample = self._sample = self.body.sense()
+        self.record.stamps.append(self._clock())
+        self.record.path.append((sample.x, sample.y))
+        self.record.headings.append(sample.heading)
+        return sample
+
+    def _judge(self) -> Frame | None:
+        sample, n = self.sample, self.record.frames
+        if self.rule.ends_at(sample):
+            return self._end("success", "centre within the success radius")
+        if n >= self.spec.max_frames:
+            return self._out_of_frames()
+        return frame_of(self.first_seq + n, n * (1.0 / self.spec.rate_hz), self.first_seq + n - 1 if n else -1, sample)
+
+    def _stop(self) -> None:
+        """The controller said stop (metrics.py "stop_within"): success within the radius, else a failure."""
+        distance = self._distance()
+        if distance <= self.spec.success_radius:
+            return self._end("success", f"stop {distance:.2f} m from the goal")
+        return self._end("aborted", f"stopped {distance:.2f} m from the goal")
+
+    def _out_of_frames(self) -> None:
+        """The last frame went by: "end_within" still scores the final position (V11); else a timeout."""
+        distance = self._distance()
+        if self.spec.success_rule == "end_within" and distance <= self.spec.success_radius:
+            return self._end("success", f"final position {distance:.2f} m from the goal")
+        return self._end("timeout", f"{self.spec.max_frames} frames without success")
+
+    def _distance(self) -> float:
+        return math.hypot(self.sample.x - self.spec.goal[0], self.sample.y - self.spec.goal[1])
+
+    def _end(self, outcome: str, reason: str) -> None:
+        self.record.outcome, self.record.reason, self.done = outcome, reason, True
+        self.record.next_seq = self.first_seq + self.record.frames + 1
 
 
 def run_trial(link: Link, body: Body, spec: TrialSpec, first_seq: int = 0,
               should_stop: Callable[[], bool] | None = None, clock: Clock = Clock()) -> TrialRecord:
     """Run one trial and tell the controller its end; returns the record (never raises BodyError:
-    a controller that fails mid-trial makes the trial `aborted` with the reason).
-
-    `should_stop()`, when given, is asked after each command, before the body acts on it (lockstep
-    only): True ends the trial there, `aborted` with the reason "stopped by the caller" (a
-    research probe that has seen what it came for)."""
-    record = TrialRecord(spec)
-    started = time.monotonic()
+    a controller that fails mid-trial makes the trial `aborted` with the reason). Lockstep: frame n
+    out, command n back, one step; real time: the gate paces it (module doc). `should_stop`: see
+    `Trial` (lockstep only)."""
+    if should_stop is not None and spec.timing != "lockstep":
+        raise ValueError("should_stop: lockstep trials only")
+    started = clock.now()
+    trial = Trial(body, spec, first_seq, should_stop, clock.now)
     link.reset_commands(first_seq)
     link.control(TrialStart(episode_id=spec.episode_id, trial=spec.trial))
-    body.reset(*spec.start)
-    sensed = body.sense()
-    record.stamps.append(time.monotonic())
-    record.path.append((sensed.x, sensed.y))
-    record.headings.append(sensed.heading)
+    frame = trial.reset()
     try:
         if spec.timing == "lockstep":
-            _lockstep(link, body, spec, record, sensed, first_seq, should_stop)
+            while frame is not None:
+                frame = trial.step(link.exchange(frame))
         else:
-            if should_stop is not None:
-                raise ValueError("should_stop: lockstep trials only")
-            _realtime(link, body, spec, record, sensed, first_seq, clock)
+            _realtime(link, trial, first_seq, clock)
     except BodyError as exc:
-        record.outcome, record.reason, record.link_error = "aborted", str(exc), True
+        trial.abort(str(exc), link_error=True)
         body.step(None)  # the robot stops
-    record.wall_s = time.monotonic() - started
-    record.next_seq = first_seq + record.frames + 1
+    record = trial.record
+    record.wall_s = clock.now() - started
     if link.controller.present:
         ack = link.control(
             TrialEnd(
@@ -193,67 +269,16 @@ def run_trial(link: Link, body: Body, spec: TrialSpec, first_seq: int = 0,
     return record
 
 
-def _after_step(body: Body, record: TrialRecord, command: Command | None) -> Capture:
-    body.step(command)
-    sensed = body.sense()
-    record.frames += 1
-    record.stamps.append(time.monotonic())
-    record.path.append((sensed.x, sensed.y))
-    record.headings.append(sensed.heading)
-    if sensed.collision.hit:
-        record.collision_points.append((sensed.x, sensed.y))
-    return sensed
-
-
-def _lockstep(link: Link, body: Body, spec: TrialSpec, record: TrialRecord, sensed: Capture, seq: int,
-              should_stop: Callable[[], bool] | None) -> None:
-    rule = end_rule(spec)
-    applied = -1
-    dt = 1.0 / spec.rate_hz
-    for n in range(spec.max_frames):
-        if rule.ends_at(sensed):
-            record.outcome, record.reason = "success", "centre within the success radius"
-            return
-        frame = frame_of(seq + n, n * dt, applied, sensed)
-        command = link.exchange(frame)
-        record.commands.append((command.seq, command.action or "", command.linear, command.angular))
-        if rule.ends_on(command):
-            _stop(record, sensed, spec)
-            return
-        if should_stop is not None and should_stop():
-            record.outcome, record.reason = "aborted", "stopped by the caller"
-            return
-        sensed = _after_step(body, record, command)
-        applied = seq + n
-    if rule.ends_at(sensed):
-        record.outcome, record.reason = "success", "centre within the success radius"
-    else:
-        _out_of_frames(record, sensed, spec)
-
-
-def _realtime(link: Link, body: Body, spec: TrialSpec, record: TrialRecord, sensed: Capture, seq: int,
-              clock: Clock) -> None:
-    rule = end_rule(spec)
-    state = [sensed]  # what the body senses now: the frame the gate publishes next
-
-    def drive(command: Command | None) -> None:
-        if command is not None and (not record.commands or record.commands[-1][0] != command.seq):
-            record.commands.append((command.seq, command.action or "", command.linear, command.angular))
-        if command is not None and rule.ends_on(command):
-            _stop(record, state[0], spec)
-        else:
-            state[0] = _after_step(body, record, command)
-
-    result = run_gated(link, lambda: state[0], drive, spec.max_frames, rule=rule, first_seq=seq, clock=clock,
-                       settings=GateSettings(rate_hz=spec.rate_hz, deadman_s=spec.deadman_s,
-                                             apply_phase=spec.apply_phase))
+def _realtime(link: Link, trial: Trial, first_seq: int, clock: Clock) -> None:
+    """The gate captures what the trial sensed last, publishes it and steps the trial under the
+    command it chose; the trial judges each step (the gate ends the loop by the same rule)."""
+    spec, record = trial.spec, trial.record
+    result = run_gated(link, lambda: trial.sample, trial.step, spec.max_frames, rule=trial.rule, first_seq=first_seq,
+                       clock=clock, settings=GateSettings(rate_hz=spec.rate_hz, deadman_s=spec.deadman_s,
+                                                          apply_phase=spec.apply_phase))
     record.deadman_stops, record.deadman_at = result.deadman_stops, result.deadman_at
     record.stale_commands, record.late_ticks = result.stale_commands, result.late_ticks
     record.tick_jitter_ms = result.tick_lateness_ms
     if result.ended_by == "controller_vanished":
-        raise BodyError(f"robot {link.settings.robot}: the controller vanished at frame {seq + result.frames - 1};"
+        raise BodyError(f"robot {link.settings.robot}: the controller vanished at frame {first_seq + result.frames - 1};"
                         " robot stopped")
-    if result.ended_by == "within":
-        record.outcome, record.reason = "success", "centre within the success radius"
-    elif result.ended_by == "max_frames":
-        _out_of_frames(record, state[0], spec)
