@@ -35,16 +35,10 @@ import math
 import numpy as np
 
 from controller.settings import LEFT, RIGHT
+from protocol.angles import wrap_angle
 
-TWO_PI = 2.0 * math.pi
 HALF_PI = 0.5 * math.pi
 _DEG_EPS = 1e-9  # [deg] guards floor() against radian→degree rounding (e.g. 109.999…)
-
-
-def wrap_angle(a: float) -> float:
-    """Wrap an angle [rad] to (−π, π]."""
-    r = math.remainder(a, TWO_PI)  # in [−π, π]
-    return math.pi if r == -math.pi else r
 
 
 def goal_direction(x: float, y: float, goal_x: float, goal_y: float) -> float:

@@ -37,7 +37,7 @@ import numpy as np
 
 from protocol.capture import Capture
 from protocol.cli_errors import OneLineParser, add_debug_option, run_main
-from protocol.messages import Collision, Command, EpisodeStart, TrialEnd, TrialStart
+from protocol.messages import SUCCESS_RADIUS, Collision, Command, EpisodeStart, TrialEnd, TrialStart
 from protocol.realtime_gate import RealtimeResult
 from protocol.robot_link import RobotLink, RobotLinkSettings, run_realtime_trial
 from protocol.transport import ZenohSettings
@@ -212,7 +212,7 @@ class DiffDriveRobot:
 
 
 def run_episode(link: RobotLink, robot: DiffDriveRobot, goal: tuple[float, float], trials: int, max_frames: int,
-                success_radius: float = 0.2, agent: dict | None = None,
+                success_radius: float = SUCCESS_RADIUS, agent: dict | None = None,
                 stop: threading.Event | None = None) -> list[RealtimeResult]:
     """EpisodeStart, then `trials` trials in real time, each ended with TrialEnd."""
     s = robot.settings
@@ -256,7 +256,7 @@ def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> 
     p.add_argument("--camera", default="0", help="OpenCV camera index or device path")
     p.add_argument("--fake-camera", action="store_true", help="synthetic images instead of a camera")
     p.add_argument("--goal", type=float, nargs=2, default=(2.0, 0.0), metavar=("X", "Y"), help="[m] odometry frame")
-    p.add_argument("--radius", type=float, default=0.2, help="[m] success radius")
+    p.add_argument("--radius", type=float, default=SUCCESS_RADIUS, help="[m] success radius")
     p.add_argument("--trials", type=int, default=1)
     p.add_argument("--frames", type=int, default=900, help="max frames per trial (30 s at 30 Hz)")
     p.add_argument("--agent", default=None, help='agent settings as JSON, e.g. \'{"variant": "full"}\'')

@@ -32,7 +32,7 @@ from foxglove.messages import (
     Vector3,
 )
 
-from protocol.messages import CHANNELS, Command, Consolidation, EpisodeStart, Frame, Telemetry, TrialEnd
+from protocol.messages import CHANNELS, SUCCESS_RADIUS, Command, Consolidation, EpisodeStart, Frame, Telemetry, TrialEnd
 from liveview.markers import (
     WORLD,
     collisions_entity,
@@ -107,7 +107,7 @@ class FoxgloveView:
     """
 
     def __init__(self, sink: ChannelSink, robot: str, scene: Scene | None = None,
-                 goal: tuple[float, float] | None = None, success_radius: float = 0.2, path_every: int = 5,
+                 goal: tuple[float, float] | None = None, success_radius: float = SUCCESS_RADIUS, path_every: int = 5,
                  trials_from_telemetry: bool = False) -> None:
         if path_every < 1:
             raise ValueError(f"path_every: expected >= 1, got {path_every}")

@@ -32,6 +32,7 @@ import foxglove.channels
 
 from protocol.cli_errors import OneLineParser, add_debug_option, run_main
 from protocol.keys import Keys
+from protocol.messages import SUCCESS_RADIUS
 from protocol.transport import ZenohSettings, open_session
 from liveview.channels import FoxgloveView, topics
 from liveview.stream import RunStream
@@ -165,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"WebSocket port on {HOST} (0: any free one)")
     p.add_argument("--scene-file", type=Path, default=None, help="the scene (JSON of simhost/world/scenes.py) to draw")
     p.add_argument("--goal", type=parse_goal, default=None, help="x,y [m] of the goal, to draw")
-    p.add_argument("--success-radius", type=float, default=0.2, help="[m] drawn around the goal")
+    p.add_argument("--success-radius", type=float, default=SUCCESS_RADIUS, help="[m] drawn around the goal")
     p.add_argument("--log-level", default="INFO")
     add_debug_option(p)
     args = p.parse_args(argv)

@@ -48,6 +48,7 @@ from typing import Literal
 import numpy as np
 import zenoh
 
+from protocol.angles import wrap_angle
 from protocol.cli_errors import OneLineParser, UsageError, add_debug_option, run_main
 from protocol.codec import decode, encode
 from protocol.errors import ProtocolError
@@ -147,10 +148,6 @@ def format_report(report: Report) -> str:
     return "\n".join(lines)
 
 
-def _wrap(a: float) -> float:
-    return math.remainder(a, math.tau)
-
-
 def policy_command(s: ConformanceSettings, frame: Frame, episode: EpisodeStart) -> Command:
     """The checker's answer to one frame."""
     if s.policy == "constant":
@@ -158,7 +155,7 @@ def policy_command(s: ConformanceSettings, frame: Frame, episode: EpisodeStart) 
             return Command(seq=frame.seq, mode="discrete", action=s.action)  # type: ignore[arg-type]
         return Command(seq=frame.seq, mode="velocity", linear=s.linear, angular=s.angular)
     dx, dy = episode.goal[0] - frame.x, episode.goal[1] - frame.y
-    err = _wrap(math.atan2(dy, dx) - frame.heading)
+    err = wrap_angle(math.atan2(dy, dx) - frame.heading)
     within = math.hypot(dx, dy) <= episode.success_radius
     if episode.motor == "discrete":
         action = "stop" if within else "forward" if abs(err) < math.radians(10) else "left" if err > 0 else "right"
@@ -469,7 +466,7 @@ class ConformanceChecker:
             return
         t, xy, heading = poses[:, 0], poses[:, 1:3], poses[:, 3]
         step = np.hypot(*np.diff(xy, axis=0).T)
-        turn = np.abs([_wrap(a) for a in np.diff(heading)])
+        turn = np.abs([wrap_angle(a) for a in np.diff(heading)])
         moving = (step > s.still_m) | (turn > s.still_rad)
         arrived = t[1:]
         period = 1.0 / s.rate_hz if s.rate_hz else 0.0

@@ -21,6 +21,7 @@ Outcome = Literal["success", "timeout", "aborted"]
 ControlRequest = Literal["episode_start", "trial_start", "trial_end"]
 
 CHANNELS: dict[str, int] = {"rgb8": 3, "mono8": 1}
+SUCCESS_RADIUS = 0.2  # [m] the default success radius of an episode (the paper's and Habitat's)
 MAX_IMAGE_SIDE = 1024  # [px] per side; 1024x1024 RGB = 3 MiB, the largest frame accepted
 
 

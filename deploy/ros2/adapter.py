@@ -48,7 +48,7 @@ from protocol.capture import Capture
 from protocol.cli_errors import OneLineParser, UsageError, add_debug_option
 from protocol.codec import decode
 from protocol.errors import ProtocolError
-from protocol.messages import Collision, Command, Frame
+from protocol.messages import SUCCESS_RADIUS, Collision, Command, Frame
 from protocol.rejects import RejectCounter
 from protocol.robot_link import RobotLink, RobotLinkSettings
 from protocol.transport import AddressError, ZenohSettings, declare_alive, open_session
@@ -442,7 +442,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--robot", default="robot0", help="robot id: protocol keys under mbcx/<robot>/")
     p.add_argument("--goal", type=float, nargs=2, default=(2.0, 0.0), metavar=("X", "Y"),
                    help="[m] goal from the pose at the trial's start (x forward, y left)")
-    p.add_argument("--radius", type=float, default=0.2, help="[m] success radius")
+    p.add_argument("--radius", type=float, default=SUCCESS_RADIUS, help="[m] success radius")
     p.add_argument("--trials", type=int, default=1)
     p.add_argument("--frames", type=int, default=900, help="max frames per trial (30 s at 30 Hz)")
     p.add_argument("--agent", default=None, help='agent settings as JSON, e.g. \'{"variant": "full"}\'')

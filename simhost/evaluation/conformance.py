@@ -28,6 +28,7 @@ import math
 import statistics
 from pathlib import Path
 
+from protocol.messages import SUCCESS_RADIUS
 from simhost.evaluation.jobs import EpisodeJob, RunSpec, job_from_episode
 from simhost.task.datasets import DATA_DIR, standard_dataset
 from simhost.task.episodes import Episode
@@ -50,7 +51,7 @@ def _designed_episode(name: str) -> Episode:
     gx, gy = scene.metadata["goal"]
     geodesic = geodesic_distance(occupancy_for_robot(scene, "discrete"), (x, y), (gx, gy))
     return Episode(episode_id=name, scene_id=name, start_position=(x, y, 0.0), start_yaw=yaw,
-                   goal_position=(gx, gy, 0.0), success_radius=0.2, geodesic_distance=geodesic,
+                   goal_position=(gx, gy, 0.0), success_radius=SUCCESS_RADIUS, geodesic_distance=geodesic,
                    euclidean_distance=math.dist((x, y, 0.0), (gx, gy, 0.0)), robot="discrete", scene_seed=0)
 
 

@@ -34,7 +34,7 @@ import numpy as np
 from protocol.codec import decode
 from protocol.errors import ProtocolError
 from protocol.host_facts import machine_info
-from protocol.messages import Command, EpisodeStart, Frame, Telemetry, TrialStart
+from protocol.messages import SUCCESS_RADIUS, Command, EpisodeStart, Frame, Telemetry, TrialStart
 from protocol.transport import ZenohSettings, free_tcp_endpoint
 from simhost.transport.body_link import BodyLink, LinkSettings
 from simhost.transport.launch import controller_process
@@ -191,7 +191,7 @@ def profile_mode(mode: str, body: SimBody, start, goal, seconds: float, robot_id
         link.taps.append(probe.tap)
         telemetry_sub = link.session.declare_subscriber(link.keys.telemetry, probe.on_telemetry)
         link.wait_for_controller()
-        link.control(EpisodeStart(episode_id=f"profile-{mode}", goal=goal, success_radius=0.2,
+        link.control(EpisodeStart(episode_id=f"profile-{mode}", goal=goal, success_radius=SUCCESS_RADIUS,
                                   max_frames=10**6, motor=body.motor))  # type: ignore[arg-type]
 
         def spec(trial: int, frames: int) -> TrialSpec:

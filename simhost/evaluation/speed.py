@@ -34,7 +34,7 @@ from typing import Callable
 
 import numpy as np
 
-from protocol.messages import Command, EpisodeStart
+from protocol.messages import SUCCESS_RADIUS, Command, EpisodeStart
 from protocol.transport import ZenohSettings, free_tcp_endpoint
 from simhost.evaluation.profiling import process_cpu_s
 from simhost.task.experiment import EpisodePlan, run_episode
@@ -137,8 +137,8 @@ def measure_stages(scene: Scene, robot: str, frames: int, size: int, start, goal
             return answer
 
         link.session.frame = frame
-        link.control(EpisodeStart(episode_id="speed", goal=goal, success_radius=0.2, max_frames=frames + WARMUP_FRAMES,
-                                  motor=robot))  # type: ignore[arg-type]
+        link.control(EpisodeStart(episode_id="speed", goal=goal, success_radius=SUCCESS_RADIUS,
+                                  max_frames=frames + WARMUP_FRAMES, motor=robot))  # type: ignore[arg-type]
         spec = TrialSpec(episode_id="speed", trial=1, start=start, goal=goal, max_frames=frames + WARMUP_FRAMES,
                          success_rule="stop_within" if robot == "discrete" else "centre_within")
         record = run_trial(link, body, spec)

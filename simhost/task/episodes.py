@@ -59,6 +59,8 @@ from typing import Any
 
 import numpy as np
 
+from protocol.angles import wrap_angle
+from protocol.messages import SUCCESS_RADIUS
 from simhost.world.geodesic import GeodesicField, segments_free
 from simhost.world.occupancy import (
     Components,
@@ -96,7 +98,7 @@ class SamplerSettings:
     min_ratio: float = 1.1  # geodesic_to_euclid_min_ratio; easier episodes mostly rejected
     retries_per_target: int = 10  # number_retries_per_target
     island_radius_min: float = 1.5  # [m] ISLAND_RADIUS_LIMIT
-    success_radius: float = 0.2  # [m] shortest_path_success_distance = goal radius
+    success_radius: float = SUCCESS_RADIUS  # [m] shortest_path_success_distance = goal radius
     max_targets_per_episode: int = 50  # give up after n · this many targets (ours)
 
     def __post_init__(self) -> None:
@@ -125,12 +127,6 @@ def easy_episode_keep_probability(ratio: float, threshold: float = 1.1) -> float
     if ratio >= threshold:
         return 1.0
     return 20.0 * (ratio - 0.98) ** 2
-
-
-def wrap_angle(a: float) -> float:
-    """Angle [rad] wrapped to (−π, π]."""
-    w = math.remainder(a, 2 * math.pi)  # in [−π, π]
-    return math.pi if w == -math.pi else w
 
 
 def yaw_to_quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -366,7 +362,7 @@ class RandomPairSettings:
     min_euclidean: float = 10.0  # [m] the starting bound
     halve_after: int = 10  # [draws] failed draws before the bound halves
     floor_euclidean: float = 0.5  # [m] the bound never halves below this (then the scene gives up)
-    success_radius: float = 0.2  # [m] SPL's tolerance on the final position (V11)
+    success_radius: float = SUCCESS_RADIUS  # [m] SPL's tolerance on the final position (V11)
     max_draws_per_episode: int = 400  # give up after n · this many draws (ours)
 
     def __post_init__(self) -> None:
@@ -438,7 +434,7 @@ def episode_by_hand(
     start: tuple[float, float, float],
     goal: tuple[float, float],
     robot: RobotKind,
-    success_radius: float = 0.2,
+    success_radius: float = SUCCESS_RADIUS,
     episode_id: str | None = None,
 ) -> Episode:
     """An episode with a given start (x, y, yaw) [m, m, rad] and goal (x, y) [m] on `grid` (already

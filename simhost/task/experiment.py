@@ -11,7 +11,7 @@ import logging
 from dataclasses import dataclass, replace
 from typing import Callable, Sequence
 
-from protocol.messages import EpisodeStart
+from protocol.messages import SUCCESS_RADIUS, EpisodeStart
 from simhost.task.metrics import success_rule_for
 from simhost.task.trial import Body, Link, TrialRecord, TrialSpec, run_trial
 
@@ -25,7 +25,7 @@ class EpisodePlan:
     goal: tuple[float, float]  # [m]
     motor: str  # "discrete" | "velocity"
     geodesic_length: float | None = None  # [m]
-    success_radius: float = 0.2  # [m]
+    success_radius: float = SUCCESS_RADIUS  # [m]
     max_frames: int = 500
     max_trials: int = 20
     stop_when_learnt: bool = True  # end early once long-term memory did not change after a trial

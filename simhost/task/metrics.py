@@ -38,7 +38,6 @@ SuccessRule = Literal["stop_within", "centre_within", "end_within"]
 CollisionCounting = Literal["events", "frames"]
 
 VELOCITY_STOP_RADIUS = 0.084  # [m] V11: the authors' velocity trials end inside the robot's radius
-SUCCESS_RADIUS = 0.2  # [m] paper and Habitat default
 MAX_FRAMES = 500  # frames per trial (docs/model.md)
 
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Literal, Protocol
 
 from protocol.capture import Capture, frame_of
-from protocol.messages import Ack, Command, EpisodeStart, Frame, TrialEnd, TrialStart
+from protocol.messages import SUCCESS_RADIUS, Ack, Command, EpisodeStart, Frame, Outcome, TrialEnd, TrialStart
 from protocol.realtime_gate import Clock, EndRule, GateSettings, run_gated
 from protocol.robot_link import LinkError as BodyError
 from simhost.task.metrics import SuccessRule
@@ -70,7 +70,7 @@ class TrialSpec:
     trial: int  # 1-based
     start: tuple[float, float, float]  # [m, m, rad] x, y, yaw
     goal: tuple[float, float]  # [m]
-    success_radius: float = 0.2  # [m]
+    success_radius: float = SUCCESS_RADIUS  # [m]
     max_frames: int = 500
     success_rule: SuccessRule = "stop_within"
     stop_radius: float | None = None  # [m] "end_within": the trial ends inside this radius (≤ success_radius)
@@ -86,7 +86,7 @@ class TrialRecord:
     """What happened in one trial, with everything a plot or a metric needs."""
 
     spec: TrialSpec
-    outcome: str = "timeout"  # "success" | "timeout" | "aborted"
+    outcome: Outcome = "timeout"
     reason: str = ""
     frames: int = 0
     path: list[tuple[float, float]] = field(default_factory=list)  # [m] robot centre per frame
@@ -222,7 +222,7 @@ class Trial:
     def _distance(self) -> float:
         return math.hypot(self.sample.x - self.spec.goal[0], self.sample.y - self.spec.goal[1])
 
-    def _end(self, outcome: str, reason: str) -> None:
+    def _end(self, outcome: Outcome, reason: str) -> None:
         self.record.outcome, self.record.reason, self.done = outcome, reason, True
         self.record.next_seq = self.first_seq + self.record.frames + 1
 
@@ -254,7 +254,7 @@ def run_trial(link: Link, body: Body, spec: TrialSpec, first_seq: int = 0,
     if link.controller.present:
         ack = link.control(
             TrialEnd(
-                episode_id=spec.episode_id, trial=spec.trial, outcome=record.outcome,  # type: ignore[arg-type]
+                episode_id=spec.episode_id, trial=spec.trial, outcome=record.outcome,
                 frames=record.frames, path_length=record.path_length, collisions=record.collisions,
                 spl=record.spl, reason=record.reason[:1024],
             )

@@ -15,7 +15,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from protocol.messages import CHANNELS, Command, Consolidation, EpisodeStart, Frame, Telemetry, TrialEnd
+from protocol.messages import CHANNELS, SUCCESS_RADIUS, Command, Consolidation, EpisodeStart, Frame, Telemetry, TrialEnd
 from simhost.world.occupancy import blocks_robot
 from simhost.world.scene_model import Box, Cylinder, Scene
 
@@ -100,7 +100,7 @@ class VideoView:
         self.prefix = prefix
         self.map = TopDownMap(scene, settings.panel, settings.margin, settings.robot_height)
         self.goal: tuple[float, float] | None = None
-        self.success_radius = 0.2
+        self.success_radius = SUCCESS_RADIUS
         self.trial = 0
         self.files: dict[int, Path] = {}  # trial -> file written
         self.frames_written: dict[int, int] = {}

@@ -119,7 +119,9 @@ class RobotState:
 
 
 def wrap_angle(a: float) -> float:
-    """Angle in (−π, π]."""
+    """Angle in (−π, π]. Kept apart from `protocol.angles.wrap_angle` (exact, by remainder): this
+    fmod form rounds differently in the last bit along chains of turns, and the simulated robots'
+    trajectories, so the committed results, follow it."""
     a = math.fmod(a + math.pi, 2 * math.pi)
     if a <= 0:
         a += 2 * math.pi
