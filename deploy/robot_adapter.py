@@ -10,9 +10,10 @@ the robot next to the controller:
 
 It needs `protocol` (installed with the controller: `pip install mbcx`, or run from the repo) and
 OpenCV, nothing of the simulator. What it does per trial (`protocol.robot_link.run_realtime_trial`):
-capture a frame and the odometry at 30 Hz, publish it, apply the newest command whose seq is newer
-than the last applied, and stop the motors when no fresh command came for 200 ms (deadman) or
-when the controller vanishes.
+capture a frame and the odometry at 30 Hz, publish it, apply at mid-period the newest command whose
+seq is newer than the last applied, and stop the motors when no fresh command came for 200 ms
+(deadman) or when the controller vanishes: the simulator's body follows the same gate
+(`protocol.realtime_gate`).
 
 Only the velocity motor is implemented (linear, angular in [-1, 1] scaled by `max_linear`,
 `max_angular`); the discrete actions (forward 0.25 m, turn 10°) would need motion primitives that
@@ -34,9 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
+from protocol.capture import Capture
 from protocol.cli_errors import OneLineParser, add_debug_option, add_renamed_option, run_main
-from protocol.messages import Collision, Command, EpisodeStart, TrialEnd, TrialStart
-from protocol.robot_link import Capture, RealtimeResult, RobotLink, RobotLinkSettings, run_realtime_trial
+from protocol.messages import SUCCESS_RADIUS, Collision, Command, EpisodeStart, TrialEnd, TrialStart
+from protocol.realtime_gate import RealtimeResult
+from protocol.robot_link import RobotLink, RobotLinkSettings, run_realtime_trial
 from protocol.transport import ZenohSettings
 
 log = logging.getLogger("robot_adapter")
@@ -209,7 +212,7 @@ class DiffDriveRobot:
 
 
 def run_episode(link: RobotLink, robot: DiffDriveRobot, goal: tuple[float, float], trials: int, max_frames: int,
-                success_radius: float = 0.2, agent: dict | None = None,
+                success_radius: float = SUCCESS_RADIUS, agent: dict | None = None,
                 stop: threading.Event | None = None) -> list[RealtimeResult]:
     """EpisodeStart, then `trials` trials in real time, each ended with TrialEnd."""
     s = robot.settings
@@ -253,7 +256,7 @@ def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> 
     p.add_argument("--camera", default="0", help="OpenCV camera index or device path")
     p.add_argument("--fake-camera", action="store_true", help="synthetic images instead of a camera")
     p.add_argument("--goal", type=float, nargs=2, default=(2.0, 0.0), metavar=("X", "Y"), help="[m] odometry frame")
-    p.add_argument("--radius", type=float, default=0.2, help="[m] success radius")
+    p.add_argument("--radius", type=float, default=SUCCESS_RADIUS, help="[m] success radius")
     p.add_argument("--trials", type=int, default=1)
     p.add_argument("--frames", type=int, default=900, help="max frames per trial (30 s at 30 Hz)")
     p.add_argument("--agent", default=None, help='agent settings as JSON, e.g. \'{"variant": "full"}\'')

@@ -13,8 +13,9 @@ own default port is also 7447: give it another (`--listen tcp/127.0.0.1:7448`).
 
 Zenoh callbacks decode and check every ROS message (a bad one is counted by topic and field and
 dropped, never raised) and keep the newest; the real-time loop (`run_realtime_trial`, the same as
-the robot adapter template's) takes the newest image and pose at each tick, and publishes a Twist
-each tick, a zero Twist when the deadman fires or the controller says stop.
+the robot adapter template's and the simulator's: `protocol.realtime_gate`) takes the newest image
+and pose at each tick, and publishes a Twist each period at mid-period, a zero Twist when the
+deadman fires or the controller says stop.
 """
 
 from __future__ import annotations
@@ -43,13 +44,14 @@ from deploy.ros2.rmw_zenoh import (DEFAULT_QOS, PUBLISHER, SENSOR_QOS, SUBSCRIPT
 from deploy.ros2.ros_messages import (IMAGE, ODOMETRY, TWIST, VECTOR3_STAMPED, Pose2D, decode_collision,
                                       decode_image, decode_odometry, encode_twist, type_hash)
 from deploy.robot_adapter import run_episode
+from protocol.capture import Capture
 from protocol.cli_errors import OneLineParser, UsageError, add_debug_option, add_renamed_option
 from protocol.codec import decode
 from protocol.errors import ProtocolError
 from protocol.measurement import percentiles
-from protocol.messages import Collision, Command, Frame
+from protocol.messages import SUCCESS_RADIUS, Collision, Command, Frame
 from protocol.rejects import RejectCounter
-from protocol.robot_link import Capture, RobotLink, RobotLinkSettings
+from protocol.robot_link import RobotLink, RobotLinkSettings
 from protocol.transport import AddressError, ZenohSettings, declare_alive, open_session
 
 log = logging.getLogger("ros2_adapter")
@@ -434,7 +436,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     add_renamed_option(p, "--robot-id", "--robot", default="robot0", help="robot id: protocol keys under mbcx/<robot>/")
     p.add_argument("--goal", type=float, nargs=2, default=(2.0, 0.0), metavar=("X", "Y"),
                    help="[m] goal from the pose at the trial's start (x forward, y left)")
-    p.add_argument("--radius", type=float, default=0.2, help="[m] success radius")
+    p.add_argument("--radius", type=float, default=SUCCESS_RADIUS, help="[m] success radius")
     p.add_argument("--trials", type=int, default=1)
     p.add_argument("--frames", type=int, default=900, help="max frames per trial (30 s at 30 Hz)")
     p.add_argument("--agent", default=None, help='agent settings as JSON, e.g. \'{"variant": "full"}\'')

@@ -1,15 +1,14 @@
-"""One trial over the protocol, for any body that can sense and step (pybullet or kinematic), over
-any link to a controller: `simhost.transport.body_link` (Zenoh, another process) or
-`simhost.transport.inproc` (this process). This is the one trial loop: `simhost run`, the
-benchmark, the sweep, the profiler and the investigation scripts all run their trials here.
+"""One trial of a body that can sense and step (pybullet or kinematic): `Trial`, stepped and judged
+step by step, and `run_trial`, its driver over any link to a controller
+(`simhost.transport.body_link`: Zenoh, another process; `simhost.transport.inproc`: this process).
+`simhost run`, the benchmark, the sweep, the profiler and the investigation scripts run their
+trials through `run_trial`; the Gymnasium environment (`simhost.gym.pointnav`) steps a `Trial`
+itself, so both judge a trial by the same rules.
 
 Lockstep: frame n is published, the world steps only after command n (docs/protocol.md §4 "Timing").
-Real time: the world steps at `rate_hz` of wall-clock time; the newest command with a newer seq
-wins. A command drives the robot only while fresh: until the period it drives would end more
-than `deadman_s` after the frame it answers was captured; with no fresh command the robot is
-stopped (deadman). So the robot never moves on a view older than `deadman_s`, and a command
-that arrives later than that (held up by the network, e.g. across a partition) is stale: counted,
-never applied.
+Real time: the world steps at `rate_hz` of wall-clock time under the body-side gate a robot's link
+uses too (`protocol.realtime_gate`: freshness by capture time, the deadman stop, stale commands,
+mid-period application, the end rule), so the simulator is only a different body.
 """
 
 from __future__ import annotations
@@ -19,23 +18,12 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, Literal, Protocol
 
-import numpy as np
-
-from protocol.messages import Ack, Collision, Command, EpisodeStart, Frame, TrialEnd, TrialStart
+from protocol.capture import Capture, frame_of
+from protocol.messages import SUCCESS_RADIUS, Ack, Command, EpisodeStart, Frame, Outcome, TrialEnd, TrialStart
+from protocol.realtime_gate import Clock, EndRule, GateSettings, run_gated
 from protocol.robot_link import LinkError as BodyError
 from simhost.task.metrics import SuccessRule
 from simhost.task import metrics
-
-
-@dataclass(frozen=True)
-class Sensed:
-    """What a body measures after a step (or at reset)."""
-
-    image: np.ndarray  # uint8 (h, w, 3) RGB, or (h, w) mono
-    x: float  # [m] world
-    y: float  # [m] world
-    heading: float  # [rad] world, [-π, π]
-    collision: Collision
 
 
 class Body(Protocol):
@@ -48,7 +36,7 @@ class Body(Protocol):
     def step(self, command: Command | None) -> None:
         """Advance one control period under `command` (None: stop, deadman)."""
 
-    def sense(self) -> Sensed: ...
+    def sense(self) -> Capture: ...
 
 
 class _Presence(Protocol):
@@ -82,7 +70,7 @@ class TrialSpec:
     trial: int  # 1-based
     start: tuple[float, float, float]  # [m, m, rad] x, y, yaw
     goal: tuple[float, float]  # [m]
-    success_radius: float = 0.2  # [m]
+    success_radius: float = SUCCESS_RADIUS  # [m]
     max_frames: int = 500
     success_rule: SuccessRule = "stop_within"
     stop_radius: float | None = None  # [m] "end_within": the trial ends inside this radius (≤ success_radius)
@@ -98,7 +86,7 @@ class TrialRecord:
     """What happened in one trial, with everything a plot or a metric needs."""
 
     spec: TrialSpec
-    outcome: str = "timeout"  # "success" | "timeout" | "aborted"
+    outcome: Outcome = "timeout"
     reason: str = ""
     frames: int = 0
     path: list[tuple[float, float]] = field(default_factory=list)  # [m] robot centre per frame
@@ -133,73 +121,140 @@ class TrialRecord:
         return metrics.spl(self.outcome == "success", self.spec.geodesic_length, self.path_length)
 
 
-def _frame(seq: int, t: float, applied: int, sensed: Sensed) -> Frame:
-    image = np.ascontiguousarray(sensed.image, dtype=np.uint8)
-    return Frame(
-        seq=seq, t=t, applied_seq=applied, image=image.tobytes(), w=image.shape[1], h=image.shape[0],
-        encoding="rgb8" if image.ndim == 3 else "mono8", x=float(sensed.x), y=float(sensed.y),
-        heading=float(math.remainder(sensed.heading, math.tau)), collision=sensed.collision,
-    )
-
-
-def _within(sensed: Sensed, spec: TrialSpec) -> bool:
-    """The trial ends here (metrics.py "centre_within", "end_within")."""
+def end_rule(spec: TrialSpec) -> EndRule:
+    """Where the trial ends (metrics.py's table): on a stop under "stop_within", else when the centre
+    is within the success radius ("centre_within") or the stop radius ("end_within")."""
+    if spec.success_rule == "stop_within":
+        return EndRule(on_stop=True)
     radius = spec.stop_radius if spec.success_rule == "end_within" and spec.stop_radius else spec.success_radius
-    return spec.success_rule != "stop_within" and \
-        math.hypot(sensed.x - spec.goal[0], sensed.y - spec.goal[1]) <= radius
+    return EndRule(on_stop=False, goal=spec.goal, radius=radius)
 
 
-def _out_of_frames(record: TrialRecord, sensed: Sensed, spec: TrialSpec) -> None:
-    """The last frame went by: "end_within" still scores the final position (V11); else a timeout."""
-    distance = math.hypot(sensed.x - spec.goal[0], sensed.y - spec.goal[1])
-    if spec.success_rule == "end_within" and distance <= spec.success_radius:
-        record.outcome, record.reason = "success", f"final position {distance:.2f} m from the goal"
-    else:
-        record.reason = f"{spec.max_frames} frames without success"
+class Trial:
+    """One trial of `body`, judged step by step (dm_control's Task, Gymnasium's `step`).
 
+    `reset()` puts the robot at the start and returns the first frame; `step(command)` drives one
+    period under `command` (None: stopped, the deadman) and returns the next frame, or None once
+    the trial has ended; `record` says how it went (`TrialRecord`: outcome and reason, path,
+    headings, collisions, commands, SPL) and `sample` is what the body sensed last (the next
+    frame's content, or the final state). A driver paces it (`run_trial`, the Gymnasium env).
 
-def _stop(record: TrialRecord, sensed: Sensed, spec: TrialSpec) -> None:
-    """The controller said stop (metrics.py "stop_within"): success within the radius, else a failure."""
-    distance = math.hypot(sensed.x - spec.goal[0], sensed.y - spec.goal[1])
-    if distance <= spec.success_radius:
-        record.outcome, record.reason = "success", f"stop {distance:.2f} m from the goal"
-    else:
-        record.outcome, record.reason = "aborted", f"stopped {distance:.2f} m from the goal"
+    The judge (metrics.py's table): the trial ends as a success when the centre comes within the
+    end rule's radius ("centre_within", "end_within"), at a `stop` under "stop_within" (a success
+    within the success radius, else `aborted`), at `max_frames` frames (a timeout; "end_within"
+    scores the final position), or when `should_stop()`, asked after each command before the body
+    acts on it, is true (`aborted`, "stopped by the caller"). Frames carry lockstep's stamps: seq
+    `first_seq` + n, time n / `rate_hz`, the seq of the frame stepped last as `applied_seq`.
+    """
+
+    def __init__(self, body: Body, spec: TrialSpec, first_seq: int = 0,
+                 should_stop: Callable[[], bool] | None = None, clock: Callable[[], float] = time.monotonic) -> None:
+        self.body, self.spec, self.first_seq = body, spec, first_seq
+        self.rule = end_rule(spec)
+        self.record = TrialRecord(spec)
+        self.done = False
+        self._should_stop, self._clock = should_stop, clock
+        self._sample: Capture | None = None
+
+    @property
+    def sample(self) -> Capture:
+        if self._sample is None:
+            raise RuntimeError("sample: reset() the trial first")
+        return self._sample
+
+    def reset(self) -> Frame | None:
+        self.body.reset(*self.spec.start)
+        self._sense()
+        return self._judge()
+
+    def step(self, command: Command | None) -> Frame | None:
+        if self.done or self._sample is None:
+            raise RuntimeError(f"step: trial {self.spec.episode_id}#{self.spec.trial} has ended"
+                               f" ({self.record.outcome}) or was never reset")
+        record = self.record
+        if command is not None and (not record.commands or record.commands[-1][0] != command.seq):
+            record.commands.append((command.seq, command.action or "", command.linear, command.angular))
+        if command is not None and self.rule.ends_on(command):
+            return self._stop()
+        if self._should_stop is not None and self._should_stop():
+            return self._end("aborted", "stopped by the caller")
+        self.body.step(command)
+        record.frames += 1
+        sample = self._sense()
+        if sample.collision.hit:
+            record.collision_points.append((sample.x, sample.y))
+        return self._judge()
+
+    def abort(self, reason: str, link_error: bool = False) -> None:
+        """End the trial from outside: `aborted` for `reason` (`link_error`: the link to the controller failed)."""
+        self._end("aborted", reason)
+        self.record.link_error = link_error
+
+    def _sense(self) -> Capture:
+        sample = self._sample = self.body.sense()
+        self.record.stamps.append(self._clock())
+        self.record.path.append((sample.x, sample.y))
+        self.record.headings.append(sample.heading)
+        return sample
+
+    def _judge(self) -> Frame | None:
+        sample, n = self.sample, self.record.frames
+        if self.rule.ends_at(sample):
+            return self._end("success", "centre within the success radius")
+        if n >= self.spec.max_frames:
+            return self._out_of_frames()
+        return frame_of(self.first_seq + n, n * (1.0 / self.spec.rate_hz), self.first_seq + n - 1 if n else -1, sample)
+
+    def _stop(self) -> None:
+        """The controller said stop (metrics.py "stop_within"): success within the radius, else a failure."""
+        distance = self._distance()
+        if distance <= self.spec.success_radius:
+            return self._end("success", f"stop {distance:.2f} m from the goal")
+        return self._end("aborted", f"stopped {distance:.2f} m from the goal")
+
+    def _out_of_frames(self) -> None:
+        """The last frame went by: "end_within" still scores the final position (V11); else a timeout."""
+        distance = self._distance()
+        if self.spec.success_rule == "end_within" and distance <= self.spec.success_radius:
+            return self._end("success", f"final position {distance:.2f} m from the goal")
+        return self._end("timeout", f"{self.spec.max_frames} frames without success")
+
+    def _distance(self) -> float:
+        return math.hypot(self.sample.x - self.spec.goal[0], self.sample.y - self.spec.goal[1])
+
+    def _end(self, outcome: Outcome, reason: str) -> None:
+        self.record.outcome, self.record.reason, self.done = outcome, reason, True
+        self.record.next_seq = self.first_seq + self.record.frames + 1
 
 
 def run_trial(link: Link, body: Body, spec: TrialSpec, first_seq: int = 0,
-              should_stop: Callable[[], bool] | None = None) -> TrialRecord:
+              should_stop: Callable[[], bool] | None = None, clock: Clock = Clock()) -> TrialRecord:
     """Run one trial and tell the controller its end; returns the record (never raises BodyError:
-    a controller that fails mid-trial makes the trial `aborted` with the reason).
-
-    `should_stop()`, when given, is asked after each command, before the body acts on it (lockstep
-    only): True ends the trial there, `aborted` with the reason "stopped by the caller" (a
-    research probe that has seen what it came for)."""
-    record = TrialRecord(spec)
-    started = time.monotonic()
+    a controller that fails mid-trial makes the trial `aborted` with the reason). Lockstep: frame n
+    out, command n back, one step; real time: the gate paces it (module doc). `should_stop`: see
+    `Trial` (lockstep only)."""
+    if should_stop is not None and spec.timing != "lockstep":
+        raise ValueError("should_stop: lockstep trials only")
+    started = clock.now()
+    trial = Trial(body, spec, first_seq, should_stop, clock.now)
     link.reset_commands(first_seq)
     link.control(TrialStart(episode_id=spec.episode_id, trial=spec.trial))
-    body.reset(*spec.start)
-    sensed = body.sense()
-    record.stamps.append(time.monotonic())
-    record.path.append((sensed.x, sensed.y))
-    record.headings.append(sensed.heading)
+    frame = trial.reset()
     try:
         if spec.timing == "lockstep":
-            _lockstep(link, body, spec, record, sensed, first_seq, should_stop)
+            while frame is not None:
+                frame = trial.step(link.exchange(frame))
         else:
-            if should_stop is not None:
-                raise ValueError("should_stop: lockstep trials only")
-            _realtime(link, body, spec, record, sensed, first_seq)
+            _realtime(link, trial, first_seq, clock)
     except BodyError as exc:
-        record.outcome, record.reason, record.link_error = "aborted", str(exc), True
+        trial.abort(str(exc), link_error=True)
         body.step(None)  # the robot stops
-    record.wall_s = time.monotonic() - started
-    record.next_seq = first_seq + record.frames + 1
+    record = trial.record
+    record.wall_s = clock.now() - started
     if link.controller.present:
         ack = link.control(
             TrialEnd(
-                episode_id=spec.episode_id, trial=spec.trial, outcome=record.outcome,  # type: ignore[arg-type]
+                episode_id=spec.episode_id, trial=spec.trial, outcome=record.outcome,
                 frames=record.frames, path_length=record.path_length, collisions=record.collisions,
                 spl=record.spl, reason=record.reason[:1024],
             )
@@ -214,89 +269,16 @@ def run_trial(link: Link, body: Body, spec: TrialSpec, first_seq: int = 0,
     return record
 
 
-def _after_step(body: Body, record: TrialRecord, command: Command | None) -> Sensed:
-    body.step(command)
-    sensed = body.sense()
-    record.frames += 1
-    record.stamps.append(time.monotonic())
-    record.path.append((sensed.x, sensed.y))
-    record.headings.append(sensed.heading)
-    if sensed.collision.hit:
-        record.collision_points.append((sensed.x, sensed.y))
-    return sensed
-
-
-def _lockstep(link: Link, body: Body, spec: TrialSpec, record: TrialRecord, sensed: Sensed, seq: int,
-              should_stop: Callable[[], bool] | None) -> None:
-    applied = -1
-    dt = 1.0 / spec.rate_hz
-    for n in range(spec.max_frames):
-        if _within(sensed, spec):
-            record.outcome, record.reason = "success", "centre within the success radius"
-            return
-        frame = _frame(seq + n, n * dt, applied, sensed)
-        command = link.exchange(frame)
-        record.commands.append((command.seq, command.action or "", command.linear, command.angular))
-        if command.action == "stop" and spec.success_rule == "stop_within":
-            _stop(record, sensed, spec)
-            return
-        if should_stop is not None and should_stop():
-            record.outcome, record.reason = "aborted", "stopped by the caller"
-            return
-        sensed = _after_step(body, record, command)
-        applied = seq + n
-    if _within(sensed, spec):
-        record.outcome, record.reason = "success", "centre within the success radius"
-    else:
-        _out_of_frames(record, sensed, spec)
-
-
-def _realtime(link: Link, body: Body, spec: TrialSpec, record: TrialRecord, sensed: Sensed, seq: int) -> None:
-    period = 1.0 / spec.rate_hz
-    t0 = time.monotonic()
-    applied = -1  # seq of the command applied last
-    seen = -1  # seq of the newest command looked at (applied, or stale)
-    current: Command | None = None
-    current_at = -math.inf  # [s] when the frame `current` answers was captured (its tick, monotonic)
-    for n in range(spec.max_frames):
-        tick = t0 + n * period
-        now = time.monotonic()
-        if now < tick:
-            time.sleep(tick - now)
-        now = time.monotonic()
-        record.tick_jitter_ms.append((now - tick) * 1000.0)
-        if now - tick > period:
-            record.late_ticks += 1
-        if _within(sensed, spec):
-            record.outcome, record.reason = "success", "centre within the success radius"
-            return
-        link.publish(_frame(seq + n, now - t0, applied, sensed))
-        # The motors take the newest command at mid-period, as a motor driver applies a command
-        # when it arrives: an answer to this frame that comes within half a period acts at once.
-        apply_at = tick + spec.apply_phase * period
-        if time.monotonic() < apply_at:
-            time.sleep(apply_at - time.monotonic())
-        now = time.monotonic()
-        fresh, _ = link.latest_command(newer_than=seen)  # the link drops the last trial's
-        if fresh is not None:
-            seen, captured = fresh.seq, min(now, t0 + (fresh.seq - seq) * period)  # never in the future
-            if now + period - captured > spec.deadman_s:
-                record.stale_commands += 1  # answers a view too old to act on
-            else:
-                current, current_at, applied = fresh, captured, fresh.seq
-                record.commands.append((fresh.seq, fresh.action or "", fresh.linear, fresh.angular))
-                if fresh.action == "stop" and spec.success_rule == "stop_within":
-                    _stop(record, sensed, spec)
-                    return
-        if now + period - current_at > spec.deadman_s:
-            if current is not None:
-                record.deadman_stops += 1
-                record.deadman_at = now
-            current = None
-            if not link.controller.present:
-                body.step(None)
-                raise BodyError(f"robot {link.settings.robot}: the controller vanished at frame {seq + n}; robot stopped")
-        sensed = _after_step(body, record, current)
-        if current is not None and current.mode == "discrete":
-            current = None  # a discrete action is applied once
-    _out_of_frames(record, sensed, spec)
+def _realtime(link: Link, trial: Trial, first_seq: int, clock: Clock) -> None:
+    """The gate captures what the trial sensed last, publishes it and steps the trial under the
+    command it chose; the trial judges each step (the gate ends the loop by the same rule)."""
+    spec, record = trial.spec, trial.record
+    result = run_gated(link, lambda: trial.sample, trial.step, spec.max_frames, rule=trial.rule, first_seq=first_seq,
+                       clock=clock, settings=GateSettings(rate_hz=spec.rate_hz, deadman_s=spec.deadman_s,
+                                                          apply_phase=spec.apply_phase))
+    record.deadman_stops, record.deadman_at = result.deadman_stops, result.deadman_at
+    record.stale_commands, record.late_ticks = result.stale_commands, result.late_ticks
+    record.tick_jitter_ms = result.tick_lateness_ms
+    if result.ended_by == "controller_vanished":
+        raise BodyError(f"robot {link.settings.robot}: the controller vanished at frame {first_seq + result.frames - 1};"
+                        " robot stopped")
