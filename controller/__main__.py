@@ -60,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
             connect=tuple(args.connect), config_file=args.zenoh_config, allow_remote=args.allow_remote,
         )
         settings = NodeSettings(
-            robot=args.robot_id, timing=args.timing, rate_hz=args.rate, zenoh=zenoh_settings,
+            robot_id=args.robot_id, timing=args.timing, rate_hz=args.rate, zenoh=zenoh_settings,
             memory_path=args.memory, agent=AgentSettings.from_mapping(json.loads(args.agent)),
             telemetry=not args.no_telemetry,
         )

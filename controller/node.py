@@ -41,7 +41,7 @@ Timing = Literal["lockstep", "realtime"]
 class NodeSettings:
     """How the controller process runs."""
 
-    robot: str = "robot0"  # namespace mbcx/<robot>
+    robot_id: str = "robot0"  # namespace mbcx/<robot_id>
     timing: Timing = "lockstep"
     rate_hz: float = 30.0  # [Hz] real time: the most frames answered per second
     zenoh: ZenohSettings = field(default_factory=lambda: ZenohSettings(listen=("tcp/127.0.0.1:7447",)))
@@ -55,7 +55,7 @@ class NodeSettings:
             raise ValueError(f"timing: expected 'lockstep' or 'realtime', got {self.timing!r}")
         if not 0 < self.rate_hz <= 1000:
             raise ValueError(f"rate_hz: expected 0 < rate_hz <= 1000, got {self.rate_hz}")
-        Keys(self.robot)  # validates the id
+        Keys(self.robot_id)  # validates the id
 
 
 @dataclass
@@ -76,8 +76,8 @@ class ControllerNode:
 
     def __init__(self, settings: NodeSettings, log: logging.Logger | None = None) -> None:
         self.settings = settings
-        self.keys = Keys(settings.robot)
-        self.log = log or logging.getLogger(f"controller[{settings.robot}]")
+        self.keys = Keys(settings.robot_id)
+        self.log = log or logging.getLogger(f"controller[{settings.robot_id}]")
         self.session = ControllerSession(
             settings.agent, memory_path=settings.memory_path, answer_resends=settings.timing == "lockstep",
             log=self.log,

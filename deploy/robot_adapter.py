@@ -276,7 +276,7 @@ def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> 
     robot = DiffDriveRobot(settings, camera, odometry, Bumpers(), motors)
     try:
         with ExitStack() as stack:
-            link = stack.enter_context(RobotLink(RobotLinkSettings(robot=args.robot_id, zenoh=zenoh)))
+            link = stack.enter_context(RobotLink(RobotLinkSettings(robot_id=args.robot_id, zenoh=zenoh)))
             if args.record:
                 from protocol.recording import McapRecorder
 

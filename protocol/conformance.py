@@ -62,7 +62,7 @@ MAX_LISTED = 20  # failures listed per check (all are counted)
 
 @dataclass(frozen=True)
 class ConformanceSettings:
-    robot: str = "robot0"
+    robot_id: str = "robot0"  # namespace mbcx/<robot_id>
     zenoh: ZenohSettings = field(default_factory=lambda: ZenohSettings(listen=("tcp/127.0.0.1:7447",)))
     seconds: float = 10.0  # [s] measured from the first frame of the first trial
     wait_s: float = 30.0  # [s] for the body's token and its first trial
@@ -81,7 +81,7 @@ class ConformanceSettings:
     action: str = "forward"  # constant policy, discrete motor
 
     def __post_init__(self) -> None:
-        Keys(self.robot)
+        Keys(self.robot_id)
         if self.seconds <= 0 or self.wait_s <= 0:
             raise ValueError(f"seconds, wait_s: expected > 0, got {self.seconds}, {self.wait_s}")
         if self.rate_hz < 0:
@@ -185,7 +185,7 @@ class ConformanceChecker:
 
     def __init__(self, settings: ConformanceSettings, log: logging.Logger | None = None) -> None:
         self.s = settings
-        self.keys = Keys(settings.robot)
+        self.keys = Keys(settings.robot_id)
         self.log = log or logging.getLogger("conformance")
         self._events: queue.SimpleQueue = queue.SimpleQueue()
         self.c_live, self.c_control = Check("liveliness"), Check("control")
@@ -423,7 +423,7 @@ class ConformanceChecker:
         if s.check_deadman:
             self._judge_deadman()
             checks.append(self.c_deadman)
-        return Report(robot=s.robot, checks=checks, machine=machine_info(),
+        return Report(robot=s.robot_id, checks=checks, machine=machine_info(),
                       ended_after=len(self.arrivals) if self.ended_at is not None else None)
 
     def _judge_rate(self) -> None:
@@ -498,7 +498,7 @@ def main(argv: list[str] | None = None) -> int:
     p = OneLineParser(prog="python -m protocol.conformance", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     d = ConformanceSettings()
-    add_renamed_option(p, "--robot-id", "--robot", default=d.robot, help="robot id: keys under mbcx/<robot>/")
+    add_renamed_option(p, "--robot-id", "--robot", default=d.robot_id, help="robot id: keys under mbcx/<robot>/")
     p.add_argument("--listen", action="append", default=None,
                    help="endpoint to listen on (repeatable; default tcp/127.0.0.1:7447 when --connect is not given)")
     p.add_argument("--connect", action="append", default=[], help="endpoint to connect to (repeatable)")
@@ -525,7 +525,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         listen = tuple(args.listen) if args.listen is not None else (() if args.connect else ("tcp/127.0.0.1:7447",))
         settings = ConformanceSettings(
-            robot=args.robot_id, zenoh=ZenohSettings(listen=listen, connect=tuple(args.connect),
+            robot_id=args.robot_id, zenoh=ZenohSettings(listen=listen, connect=tuple(args.connect),
                                                   config_file=args.zenoh_config, allow_remote=args.allow_remote),
             seconds=args.seconds, wait_s=args.wait, rate_hz=args.rate, rate_tolerance=args.rate_tolerance,
             max_jitter_ms=args.max_jitter_ms, applied_bound_ms=args.applied_bound_ms,

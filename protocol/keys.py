@@ -13,15 +13,15 @@ ROBOT_ID = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 class Keys:
     """All keys of one robot's namespace."""
 
-    robot: str = "robot0"
+    robot_id: str = "robot0"
 
     def __post_init__(self) -> None:
-        if not ROBOT_ID.match(self.robot):
-            raise ValueError(f"robot id: expected 1-64 of [A-Za-z0-9_-], got {self.robot!r}")
+        if not ROBOT_ID.match(self.robot_id):
+            raise ValueError(f"robot id: expected 1-64 of [A-Za-z0-9_-], got {self.robot_id!r}")
 
     @property
     def namespace(self) -> str:
-        return f"{ROOT}/{self.robot}"
+        return f"{ROOT}/{self.robot_id}"
 
     @property
     def frame(self) -> str:

@@ -221,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
     connect = tuple(args.connect) if args.connect is not None else (() if args.listen else ("tcp/127.0.0.1:7447",))
     zenoh = ZenohSettings(connect=connect, listen=tuple(args.listen), config_file=args.zenoh_config,
                           allow_remote=args.allow_remote)
-    with RobotLink(RobotLinkSettings(robot=robot, zenoh=zenoh, wait_controller_s=args.wait)) as link:
+    with RobotLink(RobotLinkSettings(robot_id=robot, zenoh=zenoh, wait_controller_s=args.wait)) as link:
         link.wait_for_controller()
         report = replay(recording, link, args.frames, source=str(args.recording))
     print(format_report(report))

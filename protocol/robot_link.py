@@ -59,7 +59,7 @@ class LockstepTimeout(LinkError):
 
 @dataclass(frozen=True)
 class RobotLinkSettings:
-    robot: str = "robot0"  # namespace mbcx/<robot>
+    robot_id: str = "robot0"  # namespace mbcx/<robot_id>
     zenoh: ZenohSettings = field(default_factory=lambda: ZenohSettings(connect=("tcp/127.0.0.1:7447",)))
     control_timeout_s: float = 10.0  # [s] a control call (consolidation may save a file)
     wait_controller_s: float = 60.0  # [s] how long to wait for the controller's token
@@ -83,8 +83,8 @@ class RobotLink:
 
     def __init__(self, settings: RobotLinkSettings = RobotLinkSettings(), log: logging.Logger | None = None) -> None:
         self.settings = settings
-        self.keys = Keys(settings.robot)
-        self.log = log or logging.getLogger(f"robot_link[{settings.robot}]")
+        self.keys = Keys(settings.robot_id)
+        self.log = log or logging.getLogger(f"robot_link[{settings.robot_id}]")
         self.stats = RobotLinkStats()
         self.taps: list[Tap] = []
         self._cond = threading.Condition()
@@ -187,13 +187,13 @@ class RobotLink:
                     self._cond.wait(min(remaining, 0.05))
                     if not self.controller.present:
                         raise ControllerVanished(
-                            f"robot {s.robot}: the controller vanished while frame {seq} waited for its command"
+                            f"robot {s.robot_id}: the controller vanished while frame {seq} waited for its command"
                         )
             if attempt < s.resends:
                 self._put_frame(payload)  # the same frame again: counted as a resend, not a frame
                 self.stats.frames_resent += 1
         raise LockstepTimeout(
-            f"robot {s.robot}: no command for frame {seq} after {s.resends} resends"
+            f"robot {s.robot_id}: no command for frame {seq} after {s.resends} resends"
             f" ({(s.resends + 1) * s.command_timeout_s:.1f} s)"
         )
 
@@ -207,7 +207,7 @@ class RobotLink:
         while not self.controller.wait(True, timeout=min(s.wait_report_s, max(0.0, give_up - time.monotonic()))):
             if time.monotonic() >= give_up:
                 raise ControllerAbsent(
-                    f"robot {s.robot}: no controller appeared on {self.keys.alive_controller} within"
+                    f"robot {s.robot_id}: no controller appeared on {self.keys.alive_controller} within"
                     f" {s.wait_controller_s:.0f} s (connect {list(z.connect)}, listen {list(z.listen)}):"
                     " start one there (python -m controller --listen ENDPOINT --robot-id ID), check the endpoint"
                     " and robot id, or wait longer (--wait SECONDS)"
@@ -226,13 +226,13 @@ class RobotLink:
             replies = self.session.get(self.keys.control, payload=payload, timeout=max(remaining, 0.001))
             for reply in replies:
                 if reply.ok is None:  # the controller got it and failed, or Zenoh's timeout: never resent
-                    raise LinkError(f"robot {self.settings.robot}: control call refused:"
+                    raise LinkError(f"robot {self.settings.robot_id}: control call refused:"
                                     f" {reply.err.payload.to_bytes()!r}")
                 answer = reply.ok.payload.to_bytes()
                 self._tap(self.keys.control, answer, "in", time.perf_counter_ns())
                 ack = decode(answer, Ack)
                 if check_ok and not ack.ok:
-                    raise LinkError(f"robot {self.settings.robot}: {ack.request} refused: {ack.error}")
+                    raise LinkError(f"robot {self.settings.robot_id}: {ack.request} refused: {ack.error}")
                 return ack
             # No reply at all: no controller's queryable matched, so nothing was delivered. Just after
             # its liveliness token is seen its queryable may not have reached us yet: ask again.
@@ -242,7 +242,7 @@ class RobotLink:
             self.log.debug("no queryable on %s answered %s yet: asking again", self.keys.control,
                            type(request).__name__)
             time.sleep(CONTROL_RETRY_S)
-        raise LinkError(f"robot {self.settings.robot}: no reply to {type(request).__name__} on {self.keys.control}"
+        raise LinkError(f"robot {self.settings.robot_id}: no reply to {type(request).__name__} on {self.keys.control}"
                         f" within {self.settings.control_timeout_s:.0f} s")
 
 

@@ -10,7 +10,7 @@ from simhost.transport.launch import controller_process  # noqa: F401  (re-expor
 
 
 def body_link(endpoint: str, robot: str = "robot0", **overrides) -> BodyLink:
-    settings = LinkSettings(**{"robot": robot, "zenoh": ZenohSettings(connect=(endpoint,)), "wait_controller_s": 30.0,
+    settings = LinkSettings(**{"robot_id": robot, "zenoh": ZenohSettings(connect=(endpoint,)), "wait_controller_s": 30.0,
                                **overrides})
     return BodyLink(settings)
 

@@ -456,7 +456,7 @@ def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> 
         settings = RosAdapterSettings.from_file(args.config)
         ros_zenoh = ZenohSettings(mode=args.ros_mode, connect=tuple(args.ros or (ROS_ROUTER,)),
                                   listen=tuple(args.ros_listen), allow_remote=args.allow_remote)
-        link_settings = RobotLinkSettings(robot=args.robot_id, zenoh=ZenohSettings(
+        link_settings = RobotLinkSettings(robot_id=args.robot_id, zenoh=ZenohSettings(
             connect=tuple(args.controller or (CONTROLLER,)), allow_remote=args.allow_remote))
         agent = json.loads(args.agent) if args.agent else None
     except ValueError as exc:  # json.JSONDecodeError is one

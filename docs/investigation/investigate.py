@@ -134,7 +134,7 @@ def sample_views(robot: str, scenes: list[str], n_pos: int, seed: int, size: int
     for sid in scenes:
         scene = designed_scene(sid) if sid in ("obstacle_between", "one_wall", "empty_room") else load_scene(sid)
         grid = occupancy_for_robot(scene, robot)
-        body = SimBody(scene, SimBodySettings(robot=robot, width=size, height=size))
+        body = SimBody(scene, SimBodySettings(motor=robot, width=size, height=size))
         for _ in range(n_pos):
             x, y = sample_navigable_point(grid, rng)
             h0 = float(rng.uniform(-math.pi, math.pi))
@@ -405,7 +405,7 @@ def run_episode(scene, start, goal, geodesic, robot: str, settings: AgentSetting
     steps: list = []  # (frame, model output) of the running trial, from the in-process link
     out = []
     next_seq = 0
-    body = SimBody(scene, SimBodySettings(robot=robot, width=size, height=size))
+    body = SimBody(scene, SimBodySettings(motor=robot, width=size, height=size))
     with InprocLink(InprocSettings(agent=settings), make_agent=_mapped_agent(mapping),
                     on_step=lambda f, o: steps.append((f, o))) as link:
         link.control(EpisodeStart(episode_id="investigation", goal=goal, success_radius=0.2, max_frames=frames,
@@ -582,7 +582,7 @@ def probe_cycle(out: Path, trial_max: int = 3) -> dict:
     import matplotlib.pyplot as plt
     scene = designed_scene("obstacle_between")
     start = tuple(scene.metadata["start"]); goal = tuple(scene.metadata["goal"])
-    body = SimBody(scene, SimBodySettings(robot="discrete"))
+    body = SimBody(scene, SimBodySettings(motor="discrete"))
     steps: list = []
     found = None
     snapshot: dict = {}

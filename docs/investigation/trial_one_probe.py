@@ -38,7 +38,7 @@ def run(ep, variant: str, frames: int = 500) -> tuple[list[dict], bool]:
     spec = TrialSpec(episode_id=ep.episode_id, trial=1, start=(*ep.start_xy, ep.start_yaw), goal=ep.goal_xy,
                      success_radius=ep.success_radius, max_frames=frames, success_rule="centre_within",
                      geodesic_length=ep.geodesic_length)
-    with SimBody(load_scene(ep.scene_id), SimBodySettings(robot="velocity")) as body, \
+    with SimBody(load_scene(ep.scene_id), SimBodySettings(motor="velocity")) as body, \
             InprocLink(on_step=on_step) as link:
         link.control(EpisodeStart(episode_id=ep.episode_id, goal=ep.goal_xy, success_radius=ep.success_radius,
                                   max_frames=frames, motor="velocity", agent={"variant": variant}))

@@ -65,7 +65,7 @@ def _plan_and_body(args: argparse.Namespace, stack: ExitStack):
 
     episode = episode_at(standard_dataset(args.motor), args.index, f"record: --index: the {args.motor} validation set")
     scene = load_scene(episode.scene_id)
-    body = stack.enter_context(SimBody(scene, SimBodySettings(robot=args.motor,
+    body = stack.enter_context(SimBody(scene, SimBodySettings(motor=args.motor,
                                                               world=WorldSettings(renderer=renderer_from(args)))))
     plan = EpisodePlan.for_robot(episode.episode_id, args.motor, {"variant": args.variant},
                                  start=(*episode.start_xy, episode.start_yaw), goal=episode.goal_xy,
@@ -84,11 +84,11 @@ def run(args: argparse.Namespace) -> int:
         if args.connect is None:
             log_path = args.out.with_suffix(".controller.log")
             args.out.parent.mkdir(parents=True, exist_ok=True)
-            stack.enter_context(controller_process(endpoint, robot=args.robot_id, timing=args.timing,
+            stack.enter_context(controller_process(endpoint, robot_id=args.robot_id, timing=args.timing,
                                                    log_path=log_path))
         metadata = {"body": args.body, "motor": args.motor, "timing": args.timing, "controller_agent": "{}",
                     "recorder": "python -m simhost record", **facts}
-        link = stack.enter_context(BodyLink(LinkSettings(robot=args.robot_id, zenoh=ZenohSettings(connect=(endpoint,)),
+        link = stack.enter_context(BodyLink(LinkSettings(robot_id=args.robot_id, zenoh=ZenohSettings(connect=(endpoint,)),
                                                             wait_controller_s=args.wait)))
         recorder = attach(stack, link, robot=args.robot_id, scene=scene, record=args.out, metadata=metadata,
                           video_dir=None).recorder  # closed before the link

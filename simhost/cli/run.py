@@ -155,16 +155,16 @@ def run(args: argparse.Namespace) -> int:
         bar.set_postfix_str(f"trial {record.spec.trial}: {record.outcome}, {record.collisions} collisions")
 
     renderer = renderer_from(args)
-    with SimBody(scene, SimBodySettings(robot=args.motor, world=WorldSettings(renderer=renderer))) as body, \
+    with SimBody(scene, SimBodySettings(motor=args.motor, world=WorldSettings(renderer=renderer))) as body, \
             ExitStack() as stack:
         if args.connect is None:
-            stack.enter_context(controller_process(endpoint, robot=args.robot_id, timing=args.timing,
+            stack.enter_context(controller_process(endpoint, robot_id=args.robot_id, timing=args.timing,
                                                    log_path=args.out / "controller.log"))
         if args.live:
             url = start_live(stack, endpoint=args.connect or endpoint, robot=args.robot_id, port=args.live_port,
                              scene=scene, goal=plan.goal, success_radius=plan.success_radius, out=args.out)
             print(f"live view on {url} (open it in Foxglove or Lichtblick)")
-        settings = LinkSettings(robot=args.robot_id, zenoh=ZenohSettings(connect=(args.connect or endpoint,)),
+        settings = LinkSettings(robot_id=args.robot_id, zenoh=ZenohSettings(connect=(args.connect or endpoint,)),
                                 wait_controller_s=args.wait)
         with BodyLink(settings) as link, ExitStack() as viz:
             attached = attach_viz(viz, link, robot=args.robot_id, scene=scene, record=args.record,

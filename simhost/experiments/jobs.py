@@ -65,7 +65,7 @@ class EpisodeJob:
 
     key: str
     kind: str  # "bench" | "sweep"
-    robot: str  # "discrete" | "velocity"
+    motor: str  # "discrete" | "velocity" (the trial lines' and paths' key "robot", as written since the start)
     episode_id: str
     scene_id: str  # a `scene_ids.load_scene` name, or "kinematic" (the small test body)
     start: tuple[float, float, float]  # [m, m, rad]
@@ -86,8 +86,8 @@ class EpisodeJob:
     extra: dict = field(default_factory=dict)  # copied into every trial line (e.g. sweep cell)
 
     def __post_init__(self) -> None:
-        if self.robot not in ("discrete", "velocity"):
-            raise ValueError(f"robot: expected 'discrete' or 'velocity', got {self.robot!r}")
+        if self.motor not in ("discrete", "velocity"):
+            raise ValueError(f"motor: expected 'discrete' or 'velocity', got {self.motor!r}")
         if not self.runs:
             raise ValueError(f"runs: expected at least one run for job {self.key!r}")
         if not (math.isfinite(self.geodesic_length) and self.geodesic_length > 0):
@@ -140,7 +140,7 @@ def job_from_episode(episode, kind: str, runs: tuple[RunSpec, ...], max_frames: 
     """An `EpisodeJob` from a dataset `Episode` (`simhost.task.episodes`); `overrides` replace any
     field (e.g. `geodesic_length`, the l of SPL)."""
     fields = dict(
-        key=key or f"{episode.robot}/{episode.episode_id}", kind=kind, robot=episode.robot,
+        key=key or f"{episode.robot}/{episode.episode_id}", kind=kind, motor=episode.robot,
         episode_id=episode.episode_id, scene_id=episode.scene_id,
         start=(*episode.start_xy, episode.start_yaw), goal=episode.goal_xy,
         geodesic_length=episode.geodesic_length, success_radius=episode.success_radius,
@@ -151,7 +151,7 @@ def job_from_episode(episode, kind: str, runs: tuple[RunSpec, ...], max_frames: 
 
 def plan_for(job: EpisodeJob, run: RunSpec) -> EpisodePlan:
     return EpisodePlan.for_robot(
-        job.episode_id, job.robot, dict(run.agent), start=job.start, goal=job.goal,
+        job.episode_id, job.motor, dict(run.agent), start=job.start, goal=job.goal,
         geodesic_length=job.geodesic_length, success_radius=job.success_radius, max_frames=job.max_frames,
         max_trials=run.max_trials, stop_when_learnt=run.stop_when_learnt, timing="lockstep",
     )
@@ -164,13 +164,13 @@ def make_body(job: EpisodeJob, render_cache=None) -> Body:
     if job.scene_id == "kinematic":
         from simhost.world.kinematic import KinematicRobot, KinematicSettings, room_with_obstacle
 
-        return KinematicRobot(room_with_obstacle(), KinematicSettings(motor=job.robot))
+        return KinematicRobot(room_with_obstacle(), KinematicSettings(motor=job.motor))
     from simhost.world.engine import WorldSettings
     from simhost.world.scene_ids import load_scene
     from simhost.world.sim_body import SimBody, SimBodySettings
 
     return SimBody(load_scene(job.scene_id), SimBodySettings(
-        robot=job.robot, sigma_omega=job.sigma_omega, bias_omega=job.bias_omega, sigma_v=job.sigma_v,
+        motor=job.motor, sigma_omega=job.sigma_omega, bias_omega=job.bias_omega, sigma_v=job.sigma_v,
         bias_v=job.bias_v, velocity_profile=job.velocity_profile, seed=job.seed,
         width=job.image_size, height=job.image_size, world=WorldSettings(renderer=job.renderer)), render_cache)
 
@@ -180,7 +180,7 @@ def trial_line(job: EpisodeJob, run: RunSpec, record: TrialRecord, n_run_trials:
     learning = record.consolidation or {}
     return {
         "key": job.key, "kind": job.kind, "episode": job.episode_id, "scene": job.scene_id,
-        "robot": job.robot, "variant": run.name, "trial": record.spec.trial, "trials_in_run": n_run_trials,
+        "robot": job.motor, "variant": run.name, "trial": record.spec.trial, "trials_in_run": n_run_trials,
         "max_trials": run.max_trials,
         "success": record.outcome == "success", "outcome": record.outcome,
         "spl": round(float(record.spl or 0.0), 6), "path_length": round(record.path_length, 4),
@@ -190,7 +190,7 @@ def trial_line(job: EpisodeJob, run: RunSpec, record: TrialRecord, n_run_trials:
         "views_learned_left": learning.get("views_learned_left"),
         "views_learned_right": learning.get("views_learned_right"),
         "sigma_omega": job.sigma_omega, "bias_omega": job.bias_omega, "sigma_v": job.sigma_v, "bias_v": job.bias_v,
-        **({"velocity_profile": job.velocity_profile} if job.robot == "velocity" else {}),
+        **({"velocity_profile": job.velocity_profile} if job.motor == "velocity" else {}),
         "profile": (record.agent or {}).get("profile"),  # what the controller ran, its overrides
         "overrides": {k: v for k, v in (record.agent or {}).items() if k not in ("variant", "profile")},
         "reason": record.reason[:200], "wall_s": round(record.wall_s, 3), "renderer": job.renderer,
@@ -244,7 +244,7 @@ def run_job(link: Link, job: EpisodeJob, log: logging.Logger | None = None,
         wall += sum(r.wall_s for r in records)
         if job.keep_paths:
             paths[run.name] = [_path_entry(r) for r in records]
-    episode = {"episode": job.episode_id, "scene": job.scene_id, "robot": job.robot, "start": list(job.start),
+    episode = {"episode": job.episode_id, "scene": job.scene_id, "robot": job.motor, "start": list(job.start),
                "goal": list(job.goal), "success_radius": job.success_radius, "runs": paths}
     return JobResult(key=job.key, lines=lines, paths=episode if job.keep_paths else None, frames=frames, wall_s=wall)
 

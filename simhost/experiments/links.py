@@ -43,7 +43,7 @@ def open_link(transport: str, robot_id: str, log_dir: Path | None = None, log_na
     if transport == "inproc":
         from simhost.transport.inproc import InprocLink, InprocSettings
 
-        with InprocLink(InprocSettings(robot=robot_id), log=log) as link:
+        with InprocLink(InprocSettings(robot_id=robot_id), log=log) as link:
             yield link, None
         return
     from protocol.transport import ZenohSettings, free_tcp_endpoint
@@ -52,8 +52,8 @@ def open_link(transport: str, robot_id: str, log_dir: Path | None = None, log_na
 
     endpoint = free_tcp_endpoint()
     log_path = Path(log_dir) / f"{log_name}.log" if log_dir is not None else None
-    with controller_process(endpoint, robot=robot_id, log_path=log_path, extra_args=("--no-telemetry",)) as proc:
-        settings = LinkSettings(robot=robot_id, zenoh=ZenohSettings(connect=(endpoint,)), wait_controller_s=60.0)
+    with controller_process(endpoint, robot_id=robot_id, log_path=log_path, extra_args=("--no-telemetry",)) as proc:
+        settings = LinkSettings(robot_id=robot_id, zenoh=ZenohSettings(connect=(endpoint,)), wait_controller_s=60.0)
         with BodyLink(settings, log=log) as link:
             link.wait_for_controller()
             yield link, proc

@@ -87,9 +87,9 @@ class PointNavEnv(gym.Env):
         if not (isinstance(max_frames, int) and max_frames >= 1):
             raise ValueError(f"max_frames: expected an integer >= 1, got {max_frames!r}")
         self.robot, self.render_mode, self.max_frames = robot, render_mode, max_frames
-        self.body_settings = body if body is not None else SimBodySettings(robot=robot)
-        if self.body_settings.robot != robot:
-            raise ValueError(f"body: settings for the {self.body_settings.robot} robot given for the {robot} one")
+        self.body_settings = body if body is not None else SimBodySettings(motor=robot)
+        if self.body_settings.motor != robot:
+            raise ValueError(f"body: settings for the {self.body_settings.motor} robot given for the {robot} one")
         self.episodes: list[Episode] = read_dataset(episodes) if episodes is not None else standard_dataset(robot)
         if not self.episodes:
             raise ValueError(f"episodes: none in {episodes}")

@@ -52,7 +52,7 @@ def measure(scene, robot: str, frames: int, live: bool, logs: Path) -> dict:
     endpoint = free_tcp_endpoint()
     viewer = None
     with ExitStack() as stack:
-        body = stack.enter_context(SimBody(scene, SimBodySettings(robot=robot)))
+        body = stack.enter_context(SimBody(scene, SimBodySettings(motor=robot)))
         stack.enter_context(controller_process(endpoint, log_path=logs / "controller.log"))
         if live:
             port = _free_port()

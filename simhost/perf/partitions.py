@@ -193,13 +193,13 @@ def run_episode_through_router(case: PartitionCase, s: PartitionSettings, workdi
     robot_id = "part"
 
     def controller(stack: ExitStack, name: str):
-        return stack.enter_context(controller_process(router, robot=robot_id, timing=case.timing, memory=memory,
+        return stack.enter_context(controller_process(router, robot_id=robot_id, timing=case.timing, memory=memory,
                                                       log_path=workdir / f"{name}.log", zenoh_config=config))
 
     with ExitStack() as stack:
         rproc = stack.enter_context(router_process(router, workdir, workdir / "router.log"))
         first = controller(stack, "controller")
-        link = stack.enter_context(BodyLink(LinkSettings(robot=robot_id, zenoh=client_settings(router, config),
+        link = stack.enter_context(BodyLink(LinkSettings(robot_id=robot_id, zenoh=client_settings(router, config),
                                                          wait_controller_s=60.0)))
         link.taps.append(watch.tap)
         presence = link.session.liveliness().declare_subscriber(link.keys.alive_controller, watch.on_presence)

@@ -151,8 +151,8 @@ class Probe:
 def profile_mode(mode: str, body: SimBody, start, goal, seconds: float, robot_id: str = "robot0") -> dict:
     endpoint = free_tcp_endpoint()
     probe = Probe()
-    with controller_process(endpoint, robot=robot_id, timing=mode) as proc, \
-            BodyLink(LinkSettings(robot=robot_id, zenoh=ZenohSettings(connect=(endpoint,)))) as link:
+    with controller_process(endpoint, robot_id=robot_id, timing=mode) as proc, \
+            BodyLink(LinkSettings(robot_id=robot_id, zenoh=ZenohSettings(connect=(endpoint,)))) as link:
         link.taps.append(probe.tap)
         telemetry_sub = link.session.declare_subscriber(link.keys.telemetry, probe.on_telemetry)
         link.wait_for_controller()
@@ -264,7 +264,7 @@ def run_profile(robot: str = "velocity", scene_id: str = "val_00", size: int = 6
                      "settings": {"robot": robot, "scene": scene_id, "size": size, "seconds": seconds, "renderer": renderer,
                                   "rate_hz": RATE_HZ}}
     with ExitStack() as stack:
-        body = stack.enter_context(SimBody(scene, SimBodySettings(robot=robot, width=size, height=size,
+        body = stack.enter_context(SimBody(scene, SimBodySettings(motor=robot, width=size, height=size,
                                                                   world=WorldSettings(renderer=renderer))))
         stack.enter_context(cpu_load(load, seconds=len(modes) * (seconds + 15) + 5))
         for mode in modes:

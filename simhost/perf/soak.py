@@ -104,7 +104,7 @@ def reload_checksum(memory: Path, plan: EpisodePlan) -> tuple[str | None, str]:
     `ControllerSession`, in this process) and return (its memory checksum, "" | the error)."""
     from simhost.transport.inproc import InprocLink, InprocSettings  # the controller, only here
 
-    with InprocLink(InprocSettings(robot="reload", memory_path=str(memory))) as link:
+    with InprocLink(InprocSettings(robot_id="reload", memory_path=str(memory))) as link:
         ack = link.control(EpisodeStart(episode_id=plan.episode_id, goal=plan.goal, success_radius=plan.success_radius,
                                         max_frames=plan.max_frames, motor=plan.motor,  # type: ignore[arg-type]
                                         agent=plan.agent, resume=True), check_ok=False)
@@ -147,9 +147,9 @@ def run_soak(s: SoakSettings, progress: bool = True, log: logging.Logger | None 
     bar = tqdm(total=round(s.seconds), unit="s", desc=f"soak {s.robot_id}", disable=not progress)
     with ExitStack() as stack:
         proc = stack.enter_context(controller_process(
-            endpoint, robot=s.robot_id, timing="realtime", memory=memory, log_path=s.out / "controller.log",
+            endpoint, robot_id=s.robot_id, timing="realtime", memory=memory, log_path=s.out / "controller.log",
             extra_args=tuple(extra), zenoh_config=config))
-        link = stack.enter_context(BodyLink(LinkSettings(robot=s.robot_id, zenoh=body_zenoh)))
+        link = stack.enter_context(BodyLink(LinkSettings(robot_id=s.robot_id, zenoh=body_zenoh)))
         bodies: dict[str, SimBody] = {}
 
         def body_for(scene_id: str) -> SimBody:
@@ -157,7 +157,7 @@ def run_soak(s: SoakSettings, progress: bool = True, log: logging.Logger | None 
                 for old in list(bodies):
                     bodies.pop(old).close()
                 bodies[scene_id] = SimBody(load_scene(scene_id), SimBodySettings(
-                    robot=s.robot, width=s.size, height=s.size, world=WorldSettings(renderer=s.renderer)))
+                    motor=s.robot, width=s.size, height=s.size, world=WorldSettings(renderer=s.renderer)))
             return bodies[scene_id]
 
         stack.callback(lambda: [b.close() for b in bodies.values()])

@@ -64,7 +64,7 @@ def demo_command(robot: str, n: int) -> Command:
 
 
 def _body(robot: str, size: int, renderer: str) -> SimBodySettings:
-    return SimBodySettings(robot=robot, width=size, height=size, world=WorldSettings(renderer=renderer))
+    return SimBodySettings(motor=robot, width=size, height=size, world=WorldSettings(renderer=renderer))
 
 
 def measure_body(scene: Scene, robot: str, frames: int, size: int, start, renderer: str = "tiny") -> dict:

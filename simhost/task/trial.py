@@ -44,7 +44,7 @@ class _Presence(Protocol):
 
 
 class _Named(Protocol):
-    robot: str
+    robot_id: str
 
 
 class Link(Protocol):
@@ -280,5 +280,5 @@ def _realtime(link: Link, trial: Trial, first_seq: int, clock: Clock) -> None:
     record.stale_commands, record.late_ticks = result.stale_commands, result.late_ticks
     record.tick_jitter_ms = result.tick_lateness_ms
     if result.ended_by == "controller_vanished":
-        raise BodyError(f"robot {link.settings.robot}: the controller vanished at frame {first_seq + result.frames - 1};"
+        raise BodyError(f"robot {link.settings.robot_id}: the controller vanished at frame {first_seq + result.frames - 1};"
                         " robot stopped")

@@ -33,7 +33,7 @@ StepHook = Callable[[Frame, StepOutput], None]
 
 @dataclass(frozen=True)
 class InprocSettings:
-    robot: str = "inproc"  # a name for messages and logs (namespace mbcx/<robot>, as over Zenoh)
+    robot_id: str = "inproc"  # a name for messages and logs (namespace mbcx/<robot_id>, as over Zenoh)
     agent: AgentSettings = field(default_factory=AgentSettings)  # the controller's defaults (`--agent`)
     memory_path: str | None = None  # as `python -m controller --memory`
 
@@ -57,8 +57,8 @@ class InprocLink:
     def __init__(self, settings: InprocSettings = InprocSettings(), *, make_agent: AgentFactory = Agent,
                  on_step: StepHook | None = None, log: logging.Logger | None = None) -> None:
         self.settings = settings
-        self.keys = Keys(settings.robot)
-        self.log = log or logging.getLogger(f"inproc[{settings.robot}]")
+        self.keys = Keys(settings.robot_id)
+        self.log = log or logging.getLogger(f"inproc[{settings.robot_id}]")
         self.session = ControllerSession(settings.agent, memory_path=settings.memory_path, answer_resends=True,
                                          make_agent=make_agent, log=self.log)
         self.on_step = on_step
@@ -92,13 +92,13 @@ class InprocLink:
         try:
             ack = self.session.control(decode(payload, (EpisodeStart, TrialStart, TrialEnd)))
         except Exception as exc:  # what the controller process answers with reply_err
-            raise LinkError(f"robot {self.settings.robot}: control call refused: controller internal error:"
+            raise LinkError(f"robot {self.settings.robot_id}: control call refused: controller internal error:"
                             f" {exc!r}") from exc
         answer = encode(ack)
         self._tap(self.keys.control, answer, "in")
         ack = decode(answer, Ack)
         if check_ok and not ack.ok:
-            raise LinkError(f"robot {self.settings.robot}: {ack.request} refused: {ack.error}")
+            raise LinkError(f"robot {self.settings.robot_id}: {ack.request} refused: {ack.error}")
         return ack
 
     # --- frames and commands -------------------------------------------------------------------
@@ -132,7 +132,7 @@ class InprocLink:
         self.stats.frames_sent += 1
         command = self._answer(payload)
         if command is None or command.seq != frame.seq:
-            raise LockstepTimeout(f"robot {self.settings.robot}: no command for frame {frame.seq}"
+            raise LockstepTimeout(f"robot {self.settings.robot_id}: no command for frame {frame.seq}"
                                   " (the controller does not answer it: outside a trial, or a stale seq)")
         return command
 

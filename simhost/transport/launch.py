@@ -46,7 +46,7 @@ def module_process(
 def controller_process(
     endpoint: str,
     *,
-    robot: str = "robot0",
+    robot_id: str = "robot0",
     timing: str = "lockstep",
     memory: Path | None = None,
     agent: dict | None = None,
@@ -58,7 +58,7 @@ def controller_process(
     With `zenoh_config` (a client config, `simhost.transport.router.client_config`) it joins
     the router at `endpoint` instead of listening."""
     where = ["--zenoh-config", str(zenoh_config), "--connect", endpoint] if zenoh_config else ["--listen", endpoint]
-    args = ["--robot-id", robot, "--timing", timing, *where]
+    args = ["--robot-id", robot_id, "--timing", timing, *where]
     if memory is not None:
         args += ["--memory", str(memory)]
     if agent:

@@ -22,7 +22,7 @@ _BLIND.flags.writeable = False
 
 @dataclass(frozen=True)
 class SimBodySettings:
-    robot: str = "discrete"  # "discrete" (Habitat-like) | "velocity" (iGibson-Freight-like)
+    motor: str = "discrete"  # "discrete" (Habitat-like) | "velocity" (iGibson-Freight-like)
     width: int = 64  # [px] camera
     height: int = 64  # [px]
     fov_deg: float = 90.0
@@ -38,8 +38,8 @@ class SimBodySettings:
     world: WorldSettings = field(default_factory=WorldSettings)
 
     def __post_init__(self) -> None:
-        if self.robot not in ("discrete", "velocity"):
-            raise ValueError(f"robot: expected 'discrete' or 'velocity', got {self.robot!r}")
+        if self.motor not in ("discrete", "velocity"):
+            raise ValueError(f"motor: expected 'discrete' or 'velocity', got {self.motor!r}")
         if self.velocity_profile not in VELOCITY_PROFILES:
             raise ValueError(f"velocity_profile: expected one of {VELOCITY_PROFILES}, got {self.velocity_profile!r}")
         if self.collision_sensor is not None and self.collision_sensor not in COLLISION_SENSORS:
@@ -59,9 +59,9 @@ class SimBody:
     def __init__(self, scene: Scene, settings: SimBodySettings = SimBodySettings(),
                  render_cache: RenderCache | None = None) -> None:
         self.settings = settings
-        self.motor = settings.robot
+        self.motor = settings.motor
         self.world = World(scene, settings.world, render_cache)
-        if settings.robot == "discrete":
+        if settings.motor == "discrete":
             self.robot: DiscreteRobot | VelocityRobot = DiscreteRobot(self.world, DiscreteSettings())
         else:
             self.robot = VelocityRobot(self.world, settings.velocity_settings(), seed=settings.seed)

@@ -54,7 +54,7 @@ def test_body_drives_a_controller_started_separately(tmp_path: Path) -> None:
     from protocol.transport import free_tcp_endpoint
 
     endpoint = free_tcp_endpoint()
-    with controller_process(endpoint, robot="lab1", log_path=tmp_path / "ctrl.log"):
+    with controller_process(endpoint, robot_id="lab1", log_path=tmp_path / "ctrl.log"):
         done = run("-m", "simhost", "run", "--connect", endpoint, "--robot-id", "lab1", "--trials", "1",
                    "--frames", "30", "--out", str(tmp_path / "out"))
     assert done.returncode == 0, done.stderr[-2000:]

@@ -35,7 +35,7 @@ def run_plans(tmp_path: Path, robot: str, plans: list[EpisodePlan], name: str) -
     # The velocity robot as the project's paper-text controller was developed on (`scaled`): with
     # the default `published` robot (issue 11) and that controller, the full model does not get
     # round the block here within 8 trials (10-13 collisions every trial, all time out).
-    with SimBody(SCENE, SimBodySettings(robot=robot, velocity_profile="scaled")) as body, \
+    with SimBody(SCENE, SimBodySettings(motor=robot, velocity_profile="scaled")) as body, \
             controller_process(endpoint, log_path=tmp_path / f"{name}.log"), body_link(endpoint) as link:
         link.wait_for_controller()
         return [run_episode(link, body, p) for p in plans]
@@ -73,7 +73,7 @@ def test_learning_visible_and_a1_collides_more_than_a2(tmp_path: Path, robot: st
 
 def test_realtime_sim_run_without_deadline_misses(tmp_path: Path) -> None:
     endpoint = new_endpoint()
-    with SimBody(SCENE, SimBodySettings(robot="velocity")) as body, \
+    with SimBody(SCENE, SimBodySettings(motor="velocity")) as body, \
             controller_process(endpoint, timing="realtime", log_path=tmp_path / "rt.log"), body_link(endpoint) as link:
         link.wait_for_controller()
         records = run_episode(link, body, plan("velocity", "full", trials=1, frames=150, timing="realtime"))
@@ -93,7 +93,7 @@ def test_deadman_stops_the_simulated_robot(tmp_path: Path) -> None:
     endpoint = new_endpoint()
     spec = TrialSpec(episode_id="designed-full", trial=1, start=START, goal=GOAL, max_frames=300,
                      timing="realtime", success_rule="centre_within")
-    with SimBody(SCENE, SimBodySettings(robot="velocity")) as body, \
+    with SimBody(SCENE, SimBodySettings(motor="velocity")) as body, \
             controller_process(endpoint, timing="realtime", log_path=tmp_path / "k.log") as proc, \
             body_link(endpoint) as link:
         record, killed_at = kill_controller_mid_trial(link, body, spec, proc)

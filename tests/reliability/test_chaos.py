@@ -51,7 +51,7 @@ def test_lockstep_through_chaos_is_the_direct_run(tmp_path: Path) -> None:
 
     ctrl_ep, relay_ep = new_endpoint(), new_endpoint()
     stats_file, log = tmp_path / "relay.json", tmp_path / "controller.log"
-    with controller_process(ctrl_ep, robot="B", log_path=log) as proc:
+    with controller_process(ctrl_ep, robot_id="B", log_path=log) as proc:
         with chaos_relay(relay_ep, ctrl_ep, stats_file, tmp_path / "relay.log", LOCKSTEP_FAULTS) as relay:
             with body_link(relay_ep, robot="A", command_timeout_s=0.1, resends=30) as link:
                 relayed = lockstep_episode(link)
@@ -79,7 +79,7 @@ def test_realtime_through_chaos_never_applies_a_stale_command(tmp_path: Path) ->
     stats_file, log = tmp_path / "relay.json", tmp_path / "controller.log"
     body = robot("velocity")
     rt = spec(1, 120, episode="rt", timing="realtime", success_rule="centre_within")
-    with controller_process(ctrl_ep, robot="B", timing="realtime", log_path=log) as proc:
+    with controller_process(ctrl_ep, robot_id="B", timing="realtime", log_path=log) as proc:
         with chaos_relay(relay_ep, ctrl_ep, stats_file, tmp_path / "relay.log", REALTIME_FAULTS, seed=2) as relay:
             with body_link(relay_ep, robot="A") as link:
                 start(link, "velocity", 120, episode="rt")

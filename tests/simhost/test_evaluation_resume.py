@@ -20,7 +20,7 @@ SETTINGS = {"kind": "test", "frames": 40}
 
 
 def job(key: str, scene: str = "kinematic") -> EpisodeJob:
-    return EpisodeJob(key=key, kind="bench", robot="discrete", episode_id=key, scene_id=scene, start=(1.0, 3.0, 0.0),
+    return EpisodeJob(key=key, kind="bench", motor="discrete", episode_id=key, scene_id=scene, start=(1.0, 3.0, 0.0),
                       goal=(5.0, 3.0), geodesic_length=4.6, success_radius=0.2, max_frames=40, runs=RUNS)
 
 
@@ -98,7 +98,7 @@ def test_a_dead_controller_is_restarted_and_its_episode_rerun(tmp_path: Path) ->
     import psutil
 
     long_runs = (RunSpec("full", {"variant": "full"}, 4, False),)
-    jobs = [EpisodeJob(key=k, kind="bench", robot="discrete", episode_id=k, scene_id="kinematic",
+    jobs = [EpisodeJob(key=k, kind="bench", motor="discrete", episode_id=k, scene_id="kinematic",
                        start=(1.0, 3.0, 0.0), goal=(5.0, 3.0), geodesic_length=4.6, success_radius=0.2,
                        max_frames=200, runs=long_runs) for k in ("a", "b")]
     killed: list[int] = []

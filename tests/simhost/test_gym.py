@@ -88,7 +88,7 @@ def run_by_simhost_run(robot: str, episode, frames: int, trials: int, agent: dic
     args = argparse.Namespace(frames=frames, trials=trials, variant=agent["variant"], agent=agent, timing="lockstep")
     plan = plan_for(episode, robot, args)
     endpoint = new_endpoint()
-    with SimBody(load_scene(episode.scene_id), SimBodySettings(robot=robot)) as body, \
+    with SimBody(load_scene(episode.scene_id), SimBodySettings(motor=robot)) as body, \
             controller_process(endpoint, log_path=tmp_path / f"controller_{robot}.log"), \
             BodyLink(LinkSettings(zenoh=ZenohSettings(connect=(endpoint,)))) as link:
         link.wait_for_controller()

@@ -91,7 +91,7 @@ def test_the_velocity_robot_pushes_the_heaviest_chair() -> None:
     chair = dataclasses.replace(scenes._make_movable(np.random.default_rng(0), "chair", 0.0, 0.0, 0.0, 0, SETTINGS),
                                 mass=SETTINGS.chair_mass[1], name="chair")
     scene = dataclasses.replace(designed_scene("empty_room"), obstacles=(chair,))
-    with SimBody(scene, SimBodySettings(robot="velocity", camera=False)) as body:
+    with SimBody(scene, SimBodySettings(motor="velocity", camera=False)) as body:
         body.reset(-1.0, 0.0, 0.0)
         for k in range(120):
             body.step(Command(seq=k, mode="velocity", linear=1.0))
@@ -120,7 +120,7 @@ def test_movable_objects_are_back_in_place_every_trial() -> None:
     scene = HOUSES[0]
     names = [o.name for o in scene.obstacles if o.movable]
     target, start = _a_push(scene)
-    with SimBody(scene, SimBodySettings(robot="velocity", camera=False)) as body:
+    with SimBody(scene, SimBodySettings(motor="velocity", camera=False)) as body:
         world = body.world
         placed = {n: world.body_pose(n) for n in names}
         body.reset(*start)  # trial 1: drive straight into it

@@ -86,7 +86,7 @@ def test_a_task_whose_ray_worker_died_is_submitted_again_and_then_reported(tmp_p
             return "done", JobResult(key=key, lines=[{"key": key}], paths=None, frames=1, wall_s=0.0)
 
     def job(key: str) -> EpisodeJob:
-        return EpisodeJob(key=key, kind="bench", robot="discrete", episode_id=key, scene_id="kinematic",
+        return EpisodeJob(key=key, kind="bench", motor="discrete", episode_id=key, scene_id="kinematic",
                           start=(1.0, 3.0, 0.0), goal=(5.0, 3.0), geodesic_length=4.6, success_radius=0.2,
                           max_frames=10, runs=(RunSpec("A2", {"variant": "A2"}, 1, False),))
 

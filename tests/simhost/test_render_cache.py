@@ -20,7 +20,7 @@ DISCRETE = ("forward", "left", "right", "left", "right", "forward", "right", "le
 def discrete_frames(cache: RenderCache | None, repeats: int = 2) -> list[np.ndarray]:
     scene = validation_scene("val_00")
     x0, y0, x1, y1 = scene.bounds
-    with SimBody(scene, SimBodySettings(robot="discrete"), render_cache=cache) as body:
+    with SimBody(scene, SimBodySettings(motor="discrete"), render_cache=cache) as body:
         frames = []
         for _ in range(repeats):  # two trials from the same start, as the runs of a job
             body.reset((x0 + x1) / 2, (y0 + y1) / 2, 0.3)
@@ -48,8 +48,8 @@ def test_a_world_that_moved_renders_again_until_its_built_state_is_restored() ->
     x0, y0, x1, y1 = scene.bounds
     start = ((x0 + x1) / 2, (y0 + y1) / 2, 0.0)
     cache = RenderCache()
-    with SimBody(scene, SimBodySettings(robot="velocity"), render_cache=cache) as body, \
-            SimBody(scene, SimBodySettings(robot="velocity")) as plain:
+    with SimBody(scene, SimBodySettings(motor="velocity"), render_cache=cache) as body, \
+            SimBody(scene, SimBodySettings(motor="velocity")) as plain:
         for trial in range(2):
             for b in (body, plain):
                 b.reset(*start)

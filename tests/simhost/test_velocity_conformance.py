@@ -36,7 +36,7 @@ def test_reference_is_the_authors_runs_on_30_episodes_5_trials():
 def test_jobs_run_a2_once_and_the_full_model_five_trials_per_seed_without_stopping():
     jobs = vc.velocity_conformance_jobs(vc.load_reference(), seeds=(0, 3), limit=4)
     assert [j.episode_id for j in jobs] == vc.reference_episodes(vc.load_reference())[:4]
-    assert all(j.robot == "velocity" for j in jobs)
+    assert all(j.motor == "velocity" for j in jobs)
     runs = jobs[0].runs
     assert [r.name for r in runs] == ["A2", "s0", "s3"]
     assert runs[0].max_trials == 1

@@ -283,9 +283,9 @@ def test_unknown_profile_is_a_value_error() -> None:
 
 
 def test_sim_body_settings_choose_profile_sensor_and_perturbation() -> None:
-    s = SimBodySettings(robot="velocity")
+    s = SimBodySettings(motor="velocity")
     assert s.velocity_settings() == VelocitySettings()
-    s = SimBodySettings(robot="velocity", velocity_profile="scaled", collision_sensor="last_substep",
+    s = SimBodySettings(motor="velocity", velocity_profile="scaled", collision_sensor="last_substep",
                         sigma_v=0.1, bias_v=0.2, sigma_omega=0.3, bias_omega=-0.4)
     v = s.velocity_settings()
     assert (v.profile, v.drive, v.collision_sensor) == ("scaled", "wheel_forces", "last_substep")
@@ -293,12 +293,12 @@ def test_sim_body_settings_choose_profile_sensor_and_perturbation() -> None:
     for bad, message in [({"velocity_profile": "heavy"}, "velocity_profile"),
                          ({"collision_sensor": "peak"}, "collision_sensor"), ({"sigma_v": -1.0}, "sigma_v")]:
         with pytest.raises(ValueError, match=message):
-            SimBodySettings(robot="velocity", **bad)
+            SimBodySettings(motor="velocity", **bad)
 
 
 def test_sim_body_runs_the_published_robot_with_the_episode_footprint() -> None:
     assert ROBOT_SHAPES["velocity"].radius == VelocitySettings().radius == 0.1677 / 2  # 0.0839 m, unchanged
-    with SimBody(designed_scene("empty_room"), SimBodySettings(robot="velocity")) as body:
+    with SimBody(designed_scene("empty_room"), SimBodySettings(motor="velocity")) as body:
         assert body.robot.settings.profile == "published"
         body.reset(0.0, 0.0, 0.0)
         first = body.sense()
