@@ -153,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"A1 velocity, published profile, {FRAMES} frames, {n} episodes: SR {sr:.3f}  SPL {spl:.3f}"
           f"  collisions {coll:.1f}  outcomes {outcomes}")
     print(f"straight line free of fixed solids: {sum(free) / len(free):.3f}")
-    euclid = {f"{e.robot}/{e.episode_id}": e.euclidean_distance for e in episodes}
+    euclid = {f"{e.motor}/{e.episode_id}": e.euclidean_distance for e in episodes}
     for lo, hi in ((0, 5), (5, 8), (8, 10), (10, math.inf)):
         group = [line for line in lines if lo <= euclid[line["key"]] < hi]
         if group:

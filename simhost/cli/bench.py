@@ -84,12 +84,12 @@ def run(args: argparse.Namespace) -> int:
     episodes = select_episodes(args.motor, args.episodes, limit, args.per_scene)
     if not episodes:
         raise SystemExit("bench: no episodes selected")
-    jobs = [job_from_episode(e, "bench", bench_runs(trials, args.agent, e.robot), frames,
+    jobs = [job_from_episode(e, "bench", bench_runs(trials, args.agent, e.motor), frames,
                              velocity_profile=args.velocity_robot) for e in episodes]
     source = str(args.episodes.resolve()) if args.episodes else "standard validation sets (simhost/data/val_*.json)"
     try:  # the profile and the rules overridden, per robot (and --agent checked before any work)
         profile = {r: AgentSettings.from_mapping({**args.agent, "variant": "full"}).describe(r)
-                   for r in sorted({e.robot for e in episodes})}
+                   for r in sorted({e.motor for e in episodes})}
     except ValueError as exc:
         raise SystemExit(f"bench: --agent: {exc}") from None
     results = ResultsLog(args.out, {"kind": "bench", "frames": frames, "trials": trials, "episodes": source,

@@ -36,7 +36,7 @@ def select_episodes(robot: str, episodes_file: Path | None, limit: int | None, p
             every = read_episode_file(episodes_file)  # scene files relative to the dataset
         except ValueError as exc:  # malformed: one line naming the file (a missing one: OSError, named too)
             raise UsageError(f"--episodes: {exc}") from None
-        chosen = [[e for e in every if e.robot == r] for r in robots]
+        chosen = [[e for e in every if e.motor == r] for r in robots]
     else:
         from simhost.task.datasets import standard_dataset
 
@@ -69,7 +69,7 @@ def write_bench_outputs(out: Path, lines: list[dict], paper_path: Path | None, j
     plot_learning_trials(trials, figures / "figS1_learning_trials.png",
                          max_trials=max((line.get("max_trials", 20) for line in lines), default=20))
     for robot in ("discrete", "velocity"):
-        mine = [e for e in episodes if e.robot == robot]
+        mine = [e for e in episodes if e.motor == robot]
         if not mine:
             continue
         # The first hard episode (A1 fails) in dataset order shows learning best; else the first.

@@ -52,7 +52,7 @@ def _designed_episode(name: str) -> Episode:
     geodesic = geodesic_length(occupancy_for_robot(scene, "discrete"), (x, y), (gx, gy))
     return Episode(episode_id=name, scene_id=name, start_position=(x, y, 0.0), start_yaw=yaw,
                    goal_position=(gx, gy, 0.0), success_radius=SUCCESS_RADIUS, geodesic_length=geodesic,
-                   euclidean_distance=math.dist((x, y, 0.0), (gx, gy, 0.0)), robot="discrete", scene_seed=0)
+                   euclidean_distance=math.dist((x, y, 0.0), (gx, gy, 0.0)), motor="discrete", scene_seed=0)
 
 
 def conformance_episodes(reference: dict) -> list[Episode]:

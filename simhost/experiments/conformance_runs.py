@@ -21,7 +21,7 @@ class ConformanceRunsError(ValueError):
 class ConformanceRuns:
     """The trial lines of one or more runs of the same robot and agent settings."""
 
-    robot: str  # "discrete" | "velocity"
+    motor: str  # "discrete" | "velocity"
     agent: dict  # the run's --agent settings (the profile among them when not the default)
     lines: list[dict]
     sources: tuple[Path, ...]
@@ -65,7 +65,7 @@ def read_runs(dirs: list[Path]) -> ConformanceRuns:
 
 def tables(runs: ConformanceRuns) -> tuple[dict, str]:
     """(summary, markdown) of the runs against the authors' figures for their robot."""
-    if runs.robot == "velocity":
+    if runs.motor == "velocity":
         summary = velocity_conformance.summarise(runs.lines, velocity_conformance.load_reference())
         return summary, velocity_conformance.markdown(summary, runs.note)
     reference = conformance.load_reference()

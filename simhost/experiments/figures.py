@@ -26,11 +26,11 @@ def _plt():
 
 def plot_fig3(episodes: list[EpisodeSummary], path: Path, title: str = "") -> None:
     plt = _plt()
-    robots = [r for r in ("discrete", "velocity") if any(e.robot == r for e in episodes)]
+    robots = [r for r in ("discrete", "velocity") if any(e.motor == r for e in episodes)]
     fig, axes = plt.subplots(len(robots), 3, figsize=(14, 3.8 * len(robots)), dpi=110, squeeze=False)
     x = range(len(VARIANTS))
     for row, robot in zip(axes, robots):
-        mine = [e for e in episodes if e.robot == robot]
+        mine = [e for e in episodes if e.motor == robot]
         hard = [e for e in mine if e.hard]
         ax = row[0]
         for offset, subset, label, colour in ((-0.2, mine, f"all ({len(mine)})", "#4c72b0"),

@@ -140,7 +140,7 @@ def job_from_episode(episode, kind: str, runs: tuple[RunSpec, ...], max_frames: 
     """An `EpisodeJob` from a dataset `Episode` (`simhost.task.episodes`); `overrides` replace any
     field (e.g. `geodesic_length`, the l of SPL)."""
     fields = dict(
-        key=key or f"{episode.robot}/{episode.episode_id}", kind=kind, motor=episode.robot,
+        key=key or f"{episode.motor}/{episode.episode_id}", kind=kind, motor=episode.motor,
         episode_id=episode.episode_id, scene_id=episode.scene_id,
         start=(*episode.start_xy, episode.start_yaw), goal=episode.goal_xy,
         geodesic_length=episode.geodesic_length, success_radius=episode.success_radius,

@@ -104,7 +104,7 @@ def bench_section(bench: Path, figures: Path, docs: Path, paper: dict | None, pr
     trials = learning_trials(lines)
     episodes = episode_summaries(lines)
     finished = {line["key"] for line in lines}
-    counts = ", ".join(f"{robot} {sum(e.robot == robot for e in episodes)}" for robot in summary)
+    counts = ", ".join(f"{robot} {sum(e.motor == robot for e in episodes)}" for robot in summary)
     quick = settings["frames"] < 500 or settings["trials"] < 20
     agent = settings.get("agent") or {}
     base = _profiles_in_words(settings.get("profile", {}))
@@ -118,7 +118,7 @@ def bench_section(bench: Path, figures: Path, docs: Path, paper: dict | None, pr
     if standard:
         from simhost.task.datasets import EPISODES_PER_ROBOT
 
-        short = {r: sum(e.robot == r for e in episodes) for r in summary}
+        short = {r: sum(e.motor == r for e in episodes) for r in summary}
         if any(n < EPISODES_PER_ROBOT for n in short.values()):
             md += [f"**A subset**: {', '.join(f'{n} {r}' for r, n in short.items())} of the"
                    f" {EPISODES_PER_ROBOT} episodes per robot of the standard validation sets"
@@ -154,7 +154,7 @@ def bench_section(bench: Path, figures: Path, docs: Path, paper: dict | None, pr
     md += [f"![Fig. 3-like: SR, SPL, collisions per variant]({_rel(fig3, docs)})", "",
            f"![Fig. S1-like: trials until learning ended]({_rel(fig_s1, docs)})", ""]
     for robot in summary:
-        mine = [e for e in episodes if e.robot == robot]
+        mine = [e for e in episodes if e.motor == robot]
         shown = next((e for e in mine if e.hard), mine[0])
         stored = read_paths(bench, f"{robot}/{shown.episode}")
         if stored is None:

@@ -37,7 +37,7 @@ DEFAULT_PAPER_RESULTS = Path(__file__).resolve().parents[1] / "data" / "paper_re
 class EpisodeSummary:
     """One bench episode: the trial line standing for each variant, and its learning."""
 
-    robot: str
+    motor: str  # "discrete" | "velocity" (the lines' key "robot")
     episode: str
     picks: dict  # variant → trial line
     hard: bool  # A1 failed
@@ -82,7 +82,7 @@ def episode_summaries(lines: list[dict]) -> list[EpisodeSummary]:
                  "CP": ol[ci], "OL": ol[-1]}
         a1 = by_run["A1"][0]
         out.append(EpisodeSummary(
-            robot=a1["robot"], episode=a1["episode"], picks=picks, hard=not a1["success"],
+            motor=a1["robot"], episode=a1["episode"], picks=picks, hard=not a1["success"],
             full_trials=len(full),
             # a run that may end early (not the OL run standing in for it under V1) ended by learning
             learning_ended="full" in by_run and bool(full[-1].get("learning_finished")) and len(full) > 1,
@@ -109,7 +109,7 @@ def bench_summary(lines: list[dict]) -> dict:
     episodes = episode_summaries(lines)
     out: dict = {}
     for robot in ROBOTS:
-        mine = [e for e in episodes if e.robot == robot]
+        mine = [e for e in episodes if e.motor == robot]
         if not mine:
             continue
         table = {v: _figures([e.picks[v] for e in mine]) for v in VARIANTS}
@@ -122,7 +122,7 @@ def learning_trials(lines: list[dict]) -> dict:
     """Fig. S1: per robot, the trials the full run took, and how many ended by learning."""
     out: dict = {}
     for e in episode_summaries(lines):
-        r = out.setdefault(e.robot, {"trials": [], "ended_by_learning": 0, "n": 0})
+        r = out.setdefault(e.motor, {"trials": [], "ended_by_learning": 0, "n": 0})
         r["trials"].append(e.full_trials)
         r["ended_by_learning"] += int(e.learning_ended)
         r["n"] += 1

@@ -56,7 +56,7 @@ def default_episode(episodes: list, a2_solved: set[str] | None = None) -> tuple[
     """The episode of `episodes` (velocity robot) the module docstring describes, and the rule that
     chose it; with `a2_solved` (episode ids), only among those, dropping the geodesic condition
     when none of them meets it (the rule then says so)."""
-    velocity = [e for e in episodes if e.robot == "velocity" and (a2_solved is None or e.episode_id in a2_solved)]
+    velocity = [e for e in episodes if e.motor == "velocity" and (a2_solved is None or e.episode_id in a2_solved)]
     candidates = [e for e in velocity if e.geodesic_length >= MIN_RATIO * e.euclidean_distance]
     rule = "geometry" if a2_solved is None else "geometry among the episodes A2 solved in the benchmark"
     if not candidates and a2_solved is not None and velocity:
@@ -79,8 +79,8 @@ def sweep_jobs(episode, cells: list[tuple[float, float]], trials: int = 20, fram
                grid: str = "paper", agent: dict | None = None, velocity_profile: str = "published") -> list[EpisodeJob]:
     """One job a (σ, b) cell. Grid "published" perturbs both channels by σ (V10) and scores SPL
     with the straight-line distance (V12); "paper" perturbs the angular channel only."""
-    if episode.robot != "velocity":
-        raise ValueError(f"episode: the sweep is for the velocity robot, got a {episode.robot} episode")
+    if episode.motor != "velocity":
+        raise ValueError(f"episode: the sweep is for the velocity robot, got a {episode.motor} episode")
     published = grid == "published"
     return [
         job_from_episode(episode, "sweep", sweep_runs(trials, agent), frames,

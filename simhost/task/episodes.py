@@ -160,7 +160,7 @@ class Episode:
     success_radius: float  # [m] goal radius (Habitat goals[0].radius)
     geodesic_length: float  # [m] shortest feasible path on the robot's inflated grid (the file's info.geodesic_distance, Habitat's name)
     euclidean_distance: float  # [m] straight line start → goal
-    robot: RobotKind  # whose grid the geodesic was measured on
+    motor: RobotKind  # whose grid the geodesic was measured on (the file's mbcx.robot)
     scene_seed: int  # the seed the scene was generated from
 
     def __post_init__(self) -> None:
@@ -188,8 +188,8 @@ class Episode:
                 f"geodesic_length (a file's info.geodesic_distance): {self.geodesic_length} m is shorter than the straight "
                 f"line {self.euclidean_distance} m"
             )
-        if self.robot not in ROBOTS:
-            raise ValueError(f"robot: expected one of {ROBOTS}, got {self.robot!r}")
+        if self.motor not in ROBOTS:
+            raise ValueError(f"motor: expected one of {ROBOTS}, got {self.motor!r}")
         if not isinstance(self.scene_seed, int) or isinstance(self.scene_seed, bool):
             raise ValueError(f"scene_seed: expected an int, got {self.scene_seed!r}")
 
@@ -345,7 +345,7 @@ def sample_episodes(
                 success_radius=float(settings.success_radius),
                 geodesic_length=_r(geo),
                 euclidean_distance=_r(math.dist(sp, gp)),
-                robot=robot,
+                motor=robot,
                 scene_seed=int(scene.seed),
             )
         )
@@ -423,7 +423,7 @@ def sample_random_pairs(
             episode_id=f"{prefix}-{len(episodes):03d}", scene_id=scene.scene_id, start_position=sp,
             start_yaw=_round_yaw(yaw), goal_position=gp, success_radius=float(settings.success_radius),
             geodesic_length=max(_r(geo), euclid),  # the grid's value, never below the straight line
-            euclidean_distance=euclid, robot=robot,
+            euclidean_distance=euclid, motor=robot,
             scene_seed=int(scene.seed)))
     return episodes
 
@@ -458,7 +458,7 @@ def episode_by_hand(
     return Episode(episode_id=episode_id or f"{scene.scene_id}-by-hand", scene_id=scene.scene_id,
                    start_position=sp, start_yaw=_round_yaw(yaw), goal_position=gp,
                    success_radius=float(success_radius), geodesic_length=max(_r(geo), euclid),
-                   euclidean_distance=euclid, robot=robot, scene_seed=int(scene.seed))
+                   euclidean_distance=euclid, motor=robot, scene_seed=int(scene.seed))
 
 
 GridFn = Callable[[Scene], OccupancyGrid]
@@ -532,7 +532,7 @@ def episode_to_dict(ep: Episode) -> dict[str, Any]:
             "euclidean_distance": _r(ep.euclidean_distance),
         },
         "mbcx": {
-            "robot": ep.robot,
+            "robot": ep.motor,
             "scene_seed": ep.scene_seed,
             "start_yaw": _round_yaw(ep.start_yaw),
         },
@@ -668,7 +668,7 @@ def episode_from_dict(d: Any, where: str = "episode") -> Episode:
             success_radius=radius,
             geodesic_length=geo,
             euclidean_distance=euc,
-            robot=extra["robot"],
+            motor=extra["robot"],
             scene_seed=seed,
         )
     except ValueError as exc:

@@ -22,10 +22,10 @@ def test_per_scene_takes_the_first_n_of_every_scene_in_dataset_order() -> None:
 
 def test_robots_alternate_so_a_run_stopped_early_has_both() -> None:
     chosen = select_episodes("both", None, limit=3)
-    assert [e.robot for e in chosen] == ["discrete", "velocity"] * 3
+    assert [e.motor for e in chosen] == ["discrete", "velocity"] * 3
     assert [e.episode_id for e in chosen[::2]] == [e.episode_id for e in standard_dataset("discrete")[:3]]
     one = select_episodes("velocity", None, limit=None, per_scene=1)
-    assert {e.robot for e in one} == {"velocity"} and len(one) == len({e.scene_id for e in one})
+    assert {e.motor for e in one} == {"velocity"} and len(one) == len({e.scene_id for e in one})
 
 
 def test_agent_settings_reach_every_run_and_the_variants_own_win() -> None:
@@ -82,4 +82,4 @@ def test_interleaving_keeps_every_episode_when_one_robot_has_more(tmp_path) -> N
     write_dataset(path, mixed)
     assert len(read_dataset(path)) == 4
     chosen = select_episodes("both", path, limit=None)
-    assert [e.robot for e in chosen] == ["discrete", "velocity", "discrete", "discrete"]
+    assert [e.motor for e in chosen] == ["discrete", "velocity", "discrete", "discrete"]

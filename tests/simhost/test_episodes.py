@@ -85,7 +85,7 @@ def test_sampled_episodes_follow_the_rules(rooms_eps):
         )
         assert e.start_position[2] == e.goal_position[2] == 0.0
         assert -math.pi < e.start_yaw <= math.pi
-        assert e.robot == "discrete" and e.scene_seed == scene.seed
+        assert e.motor == "discrete" and e.scene_seed == scene.seed
         assert e.success_radius == 0.2
     ratios = [e.geodesic_length / e.euclidean_distance for e in eps]
     # Easy episodes are rare: each one below 1.1 survived a ≤ 29 % draw.
@@ -169,7 +169,7 @@ def test_validation_set_spreads_over_scenes():
     assert len(eps) == 100
     per_scene = {s.scene_id: sum(e.scene_id == s.scene_id for e in eps) for s in scenes}
     assert per_scene == {"rooms1": 34, "rooms2": 33, "islands": 33}
-    assert all(e.robot == "velocity" for e in eps)
+    assert all(e.motor == "velocity" for e in eps)
     assert len({e.episode_id for e in eps}) == 100
     with pytest.raises(ValueError, match="unique"):
         build_validation_set([two_rooms(1), two_rooms(1)], "discrete", n_total=2)

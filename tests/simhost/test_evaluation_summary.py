@@ -133,7 +133,7 @@ def test_sweep_summary_and_table() -> None:
 
 def test_sweep_episode_rule_uses_geometry_only() -> None:
     def ep(i, euclid, geo, robot="velocity"):
-        return SimpleNamespace(episode_id=f"e{i}", robot=robot, euclidean_distance=euclid, geodesic_length=geo)
+        return SimpleNamespace(episode_id=f"e{i}", motor=robot, euclidean_distance=euclid, geodesic_length=geo)
 
     episodes = [ep(0, 5.39, 5.40), ep(1, 5.2, 6.0), ep(2, 5.6, 6.5), ep(3, 5.39, 7.0, robot="discrete")]
     assert default_episode(episodes) == (episodes[1], "geometry")  # e0 is nearly straight, e3 the wrong robot

@@ -16,7 +16,7 @@ def test_standard_set_shape(robot: str) -> None:
     episodes = standard_dataset(robot)
     assert len(episodes) >= 100
     assert len({e.scene_id for e in episodes}) >= 14
-    assert all(e.robot == robot and e.geodesic_length >= 1.0 for e in episodes)
+    assert all(e.motor == robot and e.geodesic_length >= 1.0 for e in episodes)
     assert all(e.geodesic_length / e.euclidean_distance >= 1.0 for e in episodes)
 
 
@@ -53,7 +53,7 @@ def test_house_set_covers_the_house_split() -> None:
     assert len(episodes) == EPISODES_PER_ROBOT
     assert [s.scene_id for s in standard_scenes("velocity_house")] == list(house_scene_seeds())
     assert {e.scene_id for e in episodes} == set(house_scene_seeds())
-    assert all(e.robot == "velocity" and e.episode_id.startswith(f"rnd_{e.scene_id}-") for e in episodes)
+    assert all(e.motor == "velocity" and e.episode_id.startswith(f"rnd_{e.scene_id}-") for e in episodes)
     # the V12 rule's long lines: most pairs are ≥ 5 m apart (the bound halved at most once)
     assert sum(e.euclidean_distance >= 5.0 for e in episodes) >= 0.8 * len(episodes)
 
