@@ -2,7 +2,7 @@
 `mbcx/PointNav-v0` (`pointnav.py`), so that
 
     import gymnasium
-    env = gymnasium.make("simhost.gym:mbcx/PointNav-v0", robot="velocity", render_mode="rgb_array")
+    env = gymnasium.make("simhost.gym:mbcx/PointNav-v0", motor="velocity", render_mode="rgb_array")
 
 works without importing it first by hand (Gymnasium imports the module named before the colon).
 """

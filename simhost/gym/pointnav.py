@@ -43,6 +43,7 @@ dataset file (``episodes=PATH``, Habitat's PointNav fields, `simhost.task.episod
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -73,11 +74,15 @@ class PointNavEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
-    def __init__(self, robot: str = "discrete", episodes: str | Path | None = None, render_mode: str | None = None,
+    def __init__(self, motor: str = "discrete", episodes: str | Path | None = None, render_mode: str | None = None,
                  max_frames: int = MAX_FRAMES, body: SimBodySettings | None = None,
-                 profile: str = "published") -> None:
+                 profile: str = "published", robot: str | None = None) -> None:
+        if robot is not None:  # the keyword's name before issue 20 (one name per concept: motor)
+            warnings.warn("PointNavEnv(robot=...) is deprecated: write motor=...", DeprecationWarning, stacklevel=2)
+            motor = robot
+        robot = motor
         if robot not in ("discrete", "velocity"):
-            raise ValueError(f"robot: expected 'discrete' or 'velocity', got {robot!r}")
+            raise ValueError(f"motor: expected 'discrete' or 'velocity', got {robot!r}")
         if profile not in PROFILES:
             raise ValueError(f"profile: expected one of {list(PROFILES)}, got {profile!r}")
         # the trial rule of `simhost run` for an agent of this profile (metrics.success_rule_for)
@@ -86,7 +91,7 @@ class PointNavEnv(gym.Env):
             raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
         if not (isinstance(max_frames, int) and max_frames >= 1):
             raise ValueError(f"max_frames: expected an integer >= 1, got {max_frames!r}")
-        self.robot, self.render_mode, self.max_frames = robot, render_mode, max_frames
+        self.motor, self.render_mode, self.max_frames = robot, render_mode, max_frames
         self.body_settings = body if body is not None else SimBodySettings(motor=robot)
         if self.body_settings.motor != robot:
             raise ValueError(f"body: settings for the {self.body_settings.motor} robot given for the {robot} one")
@@ -174,7 +179,7 @@ class PointNavEnv(gym.Env):
         return self.episodes[int(self.np_random.integers(len(self.episodes)))]
 
     def _command(self, seq: int, action) -> Command:
-        if self.robot == "discrete":
+        if self.motor == "discrete":
             if not self.action_space.contains(action):
                 raise ValueError(f"action: expected 0..3 ({', '.join(ACTIONS)}), got {action!r}")
             return Command(seq=seq, mode="discrete", action=ACTIONS[int(action)])  # type: ignore[arg-type]

@@ -32,7 +32,7 @@ from tests.processes import controller_process, new_endpoint
 
 @pytest.mark.parametrize("robot", ["discrete", "velocity"])
 def test_check_env_passes(robot: str) -> None:
-    env = gymnasium.make("simhost.gym:mbcx/PointNav-v0", robot=robot, render_mode="rgb_array", max_frames=20).unwrapped
+    env = gymnasium.make("simhost.gym:mbcx/PointNav-v0", motor=robot, render_mode="rgb_array", max_frames=20).unwrapped
     assert isinstance(env, PointNavEnv)
     try:
         with warnings.catch_warnings(record=True) as caught:
@@ -44,7 +44,7 @@ def test_check_env_passes(robot: str) -> None:
 
 
 def test_make_spaces_seeding_and_the_end_of_an_episode() -> None:
-    env = gymnasium.make("simhost.gym:mbcx/PointNav-v0", robot="discrete", max_frames=5)
+    env = gymnasium.make("simhost.gym:mbcx/PointNav-v0", motor="discrete", max_frames=5)
     try:
         assert env.action_space == gymnasium.spaces.Discrete(4) and ACTIONS[0] == "stop"
         obs, info = env.reset(seed=3)
@@ -98,7 +98,7 @@ def run_by_simhost_run(robot: str, episode, frames: int, trials: int, agent: dic
 def run_through_the_env(robot: str, episode, frames: int, trials: int, agent: dict, episodes=None):
     """The same episode, the project's Agent stepping through the Gymnasium environment; the trial
     calls the controller would get (start, end with outcome, path length and SPL) made here."""
-    env = gymnasium.make("simhost.gym:mbcx/PointNav-v0", robot=robot, max_frames=frames, episodes=episodes)
+    env = gymnasium.make("simhost.gym:mbcx/PointNav-v0", motor=robot, max_frames=frames, episodes=episodes)
     model = Agent(AgentSettings.from_mapping(agent))
     results = []
     try:
@@ -181,3 +181,12 @@ def test_the_example_in_docs_gym_md_runs(capsys) -> None:
     model_line = next(line for line in out.splitlines() if line.startswith("MB-CX ("))
     assert "'success'" not in random_line and "'success'" in model_line, out  # what the page says it shows
     assert random_line in text and model_line in text, "the page shows the output the example prints"
+
+
+def test_the_old_keyword_still_makes_the_env_and_says_it_is_deprecated() -> None:
+    from simhost.gym.pointnav import PointNavEnv
+
+    with pytest.warns(DeprecationWarning, match="motor="):
+        env = PointNavEnv(robot="velocity", max_frames=2)
+    assert env.motor == "velocity" and env.action_space.shape == (2,)
+    env.close()
