@@ -56,7 +56,7 @@ class Command:
     """controller -> body on `<ns>/cmd`: the answer to frame `seq`."""
 
     seq: int  # the seq of the frame this command answers
-    mode: MotorMode
+    mode: MotorMode  # the motor kind (`motor` everywhere else; protocol v1's field name, kept on the wire)
     linear: float = 0.0  # [-1, 1] normalised forward speed (velocity mode; 0 in discrete mode)
     angular: float = 0.0  # [-1, 1] normalised turn rate, + = CCW (velocity mode; 0 in discrete)
     action: DiscreteAction | None = None  # discrete mode: required; velocity mode: None or "stop"
