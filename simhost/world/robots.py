@@ -117,8 +117,8 @@ class RobotState:
     motor: MotorCommand = field(default_factory=MotorCommand)
 
 
-def wrap_angle(a: float) -> float:
-    """Angle in (−π, π]. Kept apart from `protocol.angles.wrap_angle` (exact, by remainder): this
+def wrap_heading(a: float) -> float:
+    """The simulated robots' heading in (−π, π]. Not `protocol.angles.wrap_angle` (exact, by remainder): this
     fmod form rounds differently in the last bit along chains of turns, and the simulated robots'
     trajectories, so the committed results, follow it."""
     a = math.fmod(a + math.pi, 2 * math.pi)
@@ -186,7 +186,7 @@ class DiscreteRobot:
 
     def reset(self, x: float, y: float, yaw: float) -> RobotState:
         """Place the robot at (x, y) [m] facing yaw [rad]; no collision check."""
-        self._x, self._y, self._yaw = float(x), float(y), wrap_angle(float(yaw))
+        self._x, self._y, self._yaw = float(x), float(y), wrap_heading(float(yaw))
         self._place(self._x, self._y)
         self._action = "stop"
         return self._state(Collision(), (0.0, 0.0), (0.0, 0.0), MotorCommand(action="stop"))
@@ -202,9 +202,9 @@ class DiscreteRobot:
         intended = (0.0, 0.0)
         actual = (0.0, 0.0)
         if action == "left":
-            self._yaw = wrap_angle(self._yaw + s.turn_step)
+            self._yaw = wrap_heading(self._yaw + s.turn_step)
         elif action == "right":
-            self._yaw = wrap_angle(self._yaw - s.turn_step)
+            self._yaw = wrap_heading(self._yaw - s.turn_step)
         elif action == "forward":
             intended = (s.forward_step * math.cos(self._yaw), s.forward_step * math.sin(self._yaw))
             nx, ny = self._slide(self._x, self._y, intended)
@@ -527,7 +527,7 @@ class VelocityRobot:
     def pose(self) -> tuple[float, float, float]:
         """(x [m], y [m], heading [rad])."""
         pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=self.world.client)
-        return (pos[0], pos[1], wrap_angle(_yaw_of(orn)))
+        return (pos[0], pos[1], wrap_heading(_yaw_of(orn)))
 
     def speeds(self) -> tuple[float, float]:
         """(forward speed [m/s], turn rate [rad/s]) now."""

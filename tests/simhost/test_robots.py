@@ -6,6 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from protocol.angles import wrap_angle
 from simhost.world.robots import (
     DiscreteRobot,
     MotorCommand,
@@ -13,7 +14,6 @@ from simhost.world.robots import (
     VelocitySettings,
     perturb_command,
     velocity_profile,
-    wrap_angle,
 )
 from simhost.perf.render import render_benchmark
 from simhost.world.drive_figures import drive as _drive

@@ -24,6 +24,7 @@ from simhost.world.freight import (
     wheel_targets,
 )
 from simhost.world.occupancy import ROBOT_SHAPES
+from protocol.angles import wrap_angle
 from simhost.world.robots import (
     MotorCommand,
     VelocityRobot,
@@ -31,7 +32,6 @@ from simhost.world.robots import (
     perturb_command,
     sensed_force,
     velocity_profile,
-    wrap_angle,
 )
 from simhost.world.scene_model import Cylinder, Texture
 from simhost.world.scenes import designed_scene
