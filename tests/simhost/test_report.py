@@ -32,6 +32,7 @@ def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
     done = subprocess.run(
         [sys.executable, "-m", "simhost", "--log-level", "WARNING", "report",
          "--bench", str(data / "bench_velocity_house"), "--bench", str(data / "bench_velocity_random_published"),
+         "--bench", str(data / "bench_velocity_published"),
          "--bench", str(data / "bench"), "--bench", str(data / "bench_velocity_random"),
          "--sweep", str(data / "sweep_a2solved_published"), "--sweep", str(data / "sweep_house"),
          "--sweep", str(data / "sweep_published"),
@@ -47,7 +48,7 @@ def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
                  "episode `rnd_val_10-005`", "episode `rnd_val_05-005`", "sweep_a2solved_fig5_sweep.png",
                  "episode `rnd_house_04-001`",
                  "episodes `val_velocity_random.json`", "episodes `val_velocity_house.json`",
-                 "**A subset**: 30 of the 105 episodes of `val_velocity_random.json`", "## What we found",
+                 "velocity robot: 105 episodes, 87 hard", "velocity robot: 105 episodes, 103 hard", "## What we found",
                  "bench_velocity_random_fig3_variants.png", "## The full model against the authors' own agents",
                  "full, mean (min–max) of 6 seeds", "The velocity full model by trial", "mbcx profile",
                  "`pn_mapping` = `\"squared\"`"):
@@ -60,5 +61,5 @@ def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
         return [[cell.strip() for cell in row] for row in rows]
 
     committed = our_columns((root / "docs" / "results.md").read_text())
-    assert len(committed) == 5 * 6  # five robot tables (four benches)
+    assert len(committed) == 6 * 6  # six robot tables (five benches)
     assert our_columns(report) == committed
