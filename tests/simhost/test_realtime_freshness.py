@@ -22,7 +22,7 @@ HELD = 9  # the command answering frame 9 is held up and delivered when the link
 
 @dataclass
 class _Named:
-    robot: str = "scripted"
+    robot_id: str = "scripted"
 
 
 @dataclass

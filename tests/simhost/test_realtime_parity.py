@@ -72,7 +72,7 @@ class _Presence:
 
 @dataclass
 class _Named:
-    robot: str = "scripted"
+    robot_id: str = "scripted"
 
 
 class ScriptedController:
