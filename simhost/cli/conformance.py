@@ -90,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
     stats = run_pending(jobs, results, pool_settings(args, args.out), backend=args.backend, address=args.address)
     keys = {j.key for j in jobs}
     lines = [line for line in read_lines(results.trials_path) if line["key"] in keys]
-    _write(args.out, ConformanceRuns(args.motor, args.agent, lines, (args.out,)))
+    runs = read_runs([args.out])  # its run.json's settings: the robot, the agent, the frame size, the camera
+    _write(args.out, ConformanceRuns(runs.motor, runs.agent, lines, (args.out,), runs.notes, runs.image_size, runs.renderers))
     for key, reason in unfinished(args.out, keys, results.finished).items():
         print(f"FAILED {key}: {reason}")
     print(session_line(stats, args.out))

@@ -52,3 +52,17 @@ def test_a_directory_of_before_the_option_resumes_as_64_px(tmp_path: Path) -> No
     ResultsLog(tmp_path, {"kind": "bench", "renderer": "gl", "image_size": 64})  # resumes
     with pytest.raises(UsageError, match="image_size"):
         ResultsLog(tmp_path, {"kind": "bench", "renderer": "gl", "image_size": 256})
+
+
+def test_a_conformance_run_is_titled_with_its_frame_size_and_camera(tmp_path: Path) -> None:
+    from simhost.experiments.conformance_runs import ConformanceRunsError, read_runs
+
+    for name, size in (("a", 256), ("b", 256), ("c", 64)):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "run.json").write_text(json.dumps(
+            {"kind": "conformance", "robot": "velocity", "renderer": "gl", "image_size": size}))
+        (tmp_path / name / "trials.jsonl").write_text("")
+    runs = read_runs([tmp_path / "a", tmp_path / "b"])
+    assert runs.image_size == 256 and "256 px frames (gl camera)" in runs.note
+    with pytest.raises(ConformanceRunsError, match="frame sizes"):
+        read_runs([tmp_path / "a", tmp_path / "c"])
