@@ -10,7 +10,6 @@ import sys
 import threading
 import tracemalloc
 from contextlib import ExitStack
-from dataclasses import asdict
 
 from controller.health import HealthReporter
 from controller.live_view import LiveViewError, live_view, loopback_endpoint
@@ -85,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
                 raise UsageError(str(exc)) from None
         node = ControllerNode(settings)
         if args.health_file:
-            stack.enter_context(HealthReporter(args.health_file, lambda: asdict(node.stats), args.health_every))
+            stack.enter_context(HealthReporter(args.health_file, node.counters, args.health_every))
         node.run(stop)
     return 0
 

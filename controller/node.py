@@ -20,7 +20,7 @@ import logging
 import queue
 import threading
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -92,7 +92,13 @@ class ControllerNode:
     @property
     def stats(self) -> NodeStats:
         """The session's counters with the loop's."""
-        return replace(self._loop_stats, **asdict(self.session.stats))
+        # vars(), not asdict(): asdict's dataclasses.fields() left a tuple in CPython's free
+        # lists at every call, and the health file reads these counters for ever (protocol.codec)
+        return replace(self._loop_stats, **vars(self.session.stats))
+
+    def counters(self) -> dict[str, int]:
+        """The counters as a plain dict (the health file's `stats`)."""
+        return dict(vars(self.stats))
 
     # --- Zenoh callbacks: enqueue only ---------------------------------------------------------
 

@@ -8,6 +8,8 @@ a new field means a new version. Inside the processes, decoded messages are then
 from __future__ import annotations
 
 import math
+import types
+from collections.abc import Mapping
 from dataclasses import fields
 from typing import Any, Callable, TypeVar
 
@@ -285,6 +287,13 @@ def _check_command(command: Command) -> None:
 
 POST_CHECKS: dict[type, Callable[[Any], None]] = {Frame: _check_frame_image, Command: _check_command}
 
+# Each message type's field names in declaration order, taken once: `dataclasses.fields()` per
+# message left one tuple a call in CPython's tuple free lists (built with 10 slots, then
+# shrunk), which only a full collection empties; the controller's heap grew by it for hours
+# (docs/long-runs.md, "The heap").
+_FIELD_NAMES: Mapping[type, tuple[str, ...]] = types.MappingProxyType(
+    {cls: tuple(f.name for f in fields(cls)) for cls in (*MESSAGE_TYPES, Collision, Consolidation)})
+
 
 # --- public API ------------------------------------------------------------------------------
 
@@ -292,13 +301,13 @@ POST_CHECKS: dict[type, Callable[[Any], None]] = {Frame: _check_frame_image, Com
 def to_wire(message: Message) -> dict:
     """The msgpack-ready map of a message, with `v` and `type`."""
     out: dict[str, Any] = {"v": PROTOCOL_VERSION, "type": MESSAGE_TYPES[type(message)]}
-    for f in fields(message):
-        value = getattr(message, f.name)
+    for name in _FIELD_NAMES[type(message)]:
+        value = getattr(message, name)
         if isinstance(value, (Collision, Consolidation)):
-            value = {g.name: getattr(value, g.name) for g in fields(value)}
+            value = {inner: getattr(value, inner) for inner in _FIELD_NAMES[type(value)]}
         elif isinstance(value, tuple):
             value = list(value)
-        out[f.name] = value
+        out[name] = value
     return out
 
 

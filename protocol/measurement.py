@@ -56,10 +56,13 @@ def cpu_model() -> str:
 def rss_bytes(pid: int | None = None) -> int:
     """Resident set size of a process [bytes], this one when pid is None (Linux /proc; 0 elsewhere,
     or when the process is gone)."""
+    # Bytes, not text: each text-mode open looks its decoder up under a new name string that the
+    # type attribute cache may keep; a health thread reading this every few seconds made the traced
+    # heap creep (docs/long-runs.md, "The heap").
     try:
-        with open(f"/proc/{'self' if pid is None else pid}/status") as f:
+        with open(f"/proc/{'self' if pid is None else pid}/status", "rb") as f:
             for line in f:
-                if line.startswith("VmRSS:"):
+                if line.startswith(b"VmRSS:"):
                     return int(line.split()[1]) * 1024
     except OSError:
         pass
