@@ -25,16 +25,23 @@ def imported_roots(package: str, skip: tuple[str, ...] = ()) -> set[str]:
     return set(out.stdout.split())
 
 
+def imported_names(path: Path) -> list[str]:
+    """The modules a source file imports (at any depth of the file)."""
+    names: list[str] = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            names.append(node.module or "")
+    return names
+
+
 def modules_importing(package: str, name: str) -> set[str]:
     """Modules of `package` whose source imports `name` (at any depth of the file)."""
     found = set()
     for path in (ROOT / package).rglob("*.py"):
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
-            if any(n == name or n.startswith(name + ".") for n in names):
-                found.add(".".join(path.relative_to(ROOT).with_suffix("").parts))
+        if any(n == name or n.startswith(name + ".") for n in imported_names(path)):
+            found.add(".".join(path.relative_to(ROOT).with_suffix("").parts))
     return found
 
 
@@ -76,13 +83,8 @@ def test_simhost_runs_the_controller_only_through_its_in_process_transport() -> 
 
 def modules_importing_other_than(module: str, allowed: set[str]) -> bool:
     """Whether `module`'s source imports a controller module outside `allowed`."""
-    tree = ast.parse((ROOT / Path(*module.split("."))).with_suffix(".py").read_text())
-    for node in ast.walk(tree):
-        names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-            [node.module or ""] if isinstance(node, ast.ImportFrom) else []
-        if any((n == "controller" or n.startswith("controller.")) and n not in allowed for n in names):
-            return True
-    return False
+    names = imported_names((ROOT / Path(*module.split("."))).with_suffix(".py"))
+    return any((n == "controller" or n.startswith("controller.")) and n not in allowed for n in names)
 
 
 def imported_modules(package: str, prefix: str, skip: tuple[str, ...] = ()) -> set[str]:
@@ -141,15 +143,11 @@ def simhost_imports() -> set[tuple[str, str, str]]:
         parts = path.relative_to(ROOT / "simhost").parts
         if len(parts) < 2:
             continue  # simhost/__main__.py, __init__.py: the entry point, above every package
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
-            for name in names:
-                bits = name.split(".")
-                if bits[0] == "simhost" and len(bits) > 1 and bits[1] != parts[0]:
-                    found.add((".".join(("simhost", *path.relative_to(ROOT / "simhost").with_suffix("").parts)),
-                               parts[0], bits[1]))
+        for name in imported_names(path):
+            bits = name.split(".")
+            if bits[0] == "simhost" and len(bits) > 1 and bits[1] != parts[0]:
+                found.add((".".join(("simhost", *path.relative_to(ROOT / "simhost").with_suffix("").parts)),
+                           parts[0], bits[1]))
     return found
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 
 from protocol.cli_errors import add_renamed_option
@@ -90,8 +91,8 @@ def run(args: argparse.Namespace) -> int:
     stats = run_pending(jobs, results, pool_settings(args, args.out), backend=args.backend, address=args.address)
     keys = {j.key for j in jobs}
     lines = [line for line in read_lines(results.trials_path) if line["key"] in keys]
-    runs = read_runs([args.out])  # its run.json's settings: the robot, the agent, the frame size, the camera
-    _write(args.out, ConformanceRuns(runs.motor, runs.agent, lines, (args.out,), runs.notes, runs.image_size, runs.renderers))
+    # the run.json's settings (robot, agent, frame size, camera) with this run's jobs' lines only
+    _write(args.out, replace(read_runs([args.out]), lines=lines))
     for key, reason in unfinished(args.out, keys, results.finished).items():
         print(f"FAILED {key}: {reason}")
     print(session_line(stats, args.out))

@@ -24,7 +24,7 @@ from collections import defaultdict
 from pathlib import Path
 
 from protocol.cli_errors import UsageError
-from simhost.experiments.jobs import JobResult
+from simhost.experiments.jobs import DEFAULT_IMAGE_SIZE, JobResult
 
 log = logging.getLogger("simhost.experiments.results_log")
 
@@ -49,7 +49,7 @@ class ResultsLog:
             if "renderer" in settings and "renderer" not in previous:
                 previous["renderer"] = "tiny"  # written before the GL camera: every frame was TinyRenderer's
             if "image_size" in settings and "image_size" not in previous:
-                previous["image_size"] = 64  # written before `--size`: every frame was 64 × 64
+                previous["image_size"] = DEFAULT_IMAGE_SIZE  # written before `--size`: every frame was 64 × 64
             if previous != settings:
                 changed = sorted(k for k in set(previous) | set(settings) if previous.get(k) != settings.get(k))
                 raise UsageError(

@@ -33,7 +33,6 @@ from typing import Literal
 import numpy as np
 
 from controller.profiles import base_profile
-from simhost.world.polyline import path_length  # the p of SPL (docs/model.md)
 
 SuccessRule = Literal["stop_within", "centre_within", "end_within"]
 CollisionCounting = Literal["events", "frames"]

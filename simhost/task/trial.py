@@ -24,6 +24,7 @@ from protocol.realtime_gate import Clock, EndRule, GateSettings, run_gated
 from protocol.robot_link import LinkError as BodyError
 from simhost.task.metrics import SuccessRule
 from simhost.task import metrics
+from simhost.world.polyline import path_length
 
 
 class Body(Protocol):
@@ -111,7 +112,7 @@ class TrialRecord:
 
     @property
     def path_length(self) -> float:
-        return metrics.path_length(self.path) if len(self.path) > 1 else 0.0
+        return path_length(self.path) if len(self.path) > 1 else 0.0
 
     @property
     def spl(self) -> float | None:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from simhost.world.geodesic import GeodesicField, geodesic_length
-from simhost.task.metrics import path_length
+from simhost.world.polyline import path_length
 from simhost.world.occupancy import occupancy_from_scene
 from simhost.world.scene_model import Box, Scene, Texture
 
