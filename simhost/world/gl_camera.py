@@ -24,8 +24,8 @@ Cost, where it goes on llvmpipe: vertices (every triangle sent is transformed) a
 
 One EGL context per process (`shared_context`), created at the first GL frame of that process
 (a forked or spawned worker makes its own: a context does not survive fork), with llvmpipe's
-thread count set before it (`LP_NUM_THREADS`, default 1: one thread per worker, the workers
-being the parallelism; docs/scaling.md).
+thread count set before it (`LP_NUM_THREADS`, default 0: llvmpipe rasterises in the thread that
+draws, no thread of its own; the workers are the parallelism; docs/scaling.md).
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from simhost.world.camera import GL_INSTALL_HINT, VisualPart
@@ -42,7 +43,9 @@ from simhost.world.textures import texture_image
 
 Pose = tuple[Sequence[float], Sequence[float]]  # position (3), quaternion (x, y, z, w)
 
-DEFAULT_LP_THREADS = 1  # llvmpipe threads per process: one per evaluation worker
+# llvmpipe's rasteriser threads per process. 0: it rasterises in the drawing thread, one thread per
+# worker in all; handing each frame to a thread of its own (1) cost ~0.3 ms a 64 px frame (docs/scaling.md).
+DEFAULT_LP_THREADS = 0
 
 
 @dataclass(frozen=True)
@@ -133,7 +136,6 @@ _FRAGMENT = """
 #version 330
 uniform sampler2DArray u_textures;
 uniform sampler2D u_image;
-uniform bool u_segmentation;
 in float v_intensity;
 in vec2 v_uv;
 in vec3 v_rgb;
@@ -141,11 +143,10 @@ flat in float v_layer;
 flat in float v_seg;
 out vec4 f_color;
 void main() {
-    if (u_segmentation) {
-        float id = v_seg;
-        f_color = vec4(mod(id, 256.0) / 255.0, floor(id / 256.0) / 255.0, 1.0, 1.0);
-        return;
-    }
+#if defined(SEGMENTATION)
+    float id = v_seg;
+    f_color = vec4(mod(id, 256.0) / 255.0, floor(id / 256.0) / 255.0, 1.0, 1.0);
+#else
 #if defined(TEXTURES)
     vec3 base = texture(u_textures, vec3(v_uv, v_layer)).rgb;
 #elif defined(IMAGE)
@@ -154,6 +155,7 @@ void main() {
     vec3 base = v_rgb;
 #endif
     f_color = vec4(base * v_intensity, 1.0);
+#endif
 }
 """
 
@@ -185,16 +187,29 @@ class _Batch:
             order, self.chunks = _chunks(data[:, :3], triangles, chunk_m)
             data, triangles = _contiguous(data, triangles[order], self.chunks)
         self.triangles = len(triangles)
-        self.prog = ctx.program(vertex_shader=_shader(_VERTEX, defines), fragment_shader=_shader(_FRAGMENT, defines))
         self.vbo = ctx.buffer(data.astype(np.float32).tobytes())
         self.ibo = ctx.buffer(triangles.astype(np.int32).tobytes())
-        present = [a for a in _SIZES if a in self.prog]  # the compiler drops attributes it does not use
-        fmt = " ".join(f"{n}f" if a in present else f"{4 * n}x" for a, n in _SIZES.items())
-        self.vao = ctx.vertex_array(self.prog, [(self.vbo, fmt, *present)], index_buffer=self.ibo, index_element_size=4)
+        # Two programs, not one with a uniform switch: llvmpipe runs both sides of a branch under a
+        # mask, so the switch cost every colour fragment the segmentation code (6 % at 256 px).
+        self.programs, self.vaos = {}, {}
+        for segmentation in (False, True):
+            d = {**defines, "SEGMENTATION": 1} if segmentation else defines
+            prog = ctx.program(vertex_shader=_shader(_VERTEX, d), fragment_shader=_shader(_FRAGMENT, d))
+            present = [a for a in _SIZES if a in prog]  # the compiler drops attributes it does not use
+            fmt = " ".join(f"{n}f" if a in present else f"{4 * n}x" for a, n in _SIZES.items())
+            self.programs[segmentation] = prog
+            self.vaos[segmentation] = ctx.vertex_array(prog, [(self.vbo, fmt, *present)], index_buffer=self.ibo,
+                                                       index_element_size=4)
 
     def set(self, name: str, value) -> None:
-        if name in self.prog:
-            self.prog[name].value = value
+        for prog in self.programs.values():
+            if name in prog:
+                prog[name].value = value
+
+    def write(self, name: str, data: bytes, segmentation: bool) -> None:
+        prog = self.programs[segmentation]
+        if name in prog:
+            prog[name].write(data)
 
     def ranges(self, vp: np.ndarray) -> list[tuple[int, int]]:
         """(first triangle, count) runs to draw: the chunks in the frustum, neighbours in the buffer
@@ -213,7 +228,7 @@ class _Batch:
         return [(int(s[a]), int(s[b - 1] + n[b - 1] - s[a])) for a, b in zip(firsts, ends)]
 
     def release(self) -> None:
-        for r in (self.vao, self.prog, self.vbo, self.ibo):
+        for r in (*self.vaos.values(), *self.programs.values(), self.vbo, self.ibo):
             r.release()
 
 
@@ -294,22 +309,23 @@ class GLCamera:
         if self._movable is not None:
             for k, (pos, orn) in enumerate(self._poses(self._movable_bodies)):
                 self._models[k + 1] = _model_matrix(pos, orn).T
-            self._movable.prog["u_models"].write(self._models.tobytes())
+            self._movable.write("u_models", self._models.tobytes(), segmentation)
         for r in self._resources:
             r.use(0 if r is getattr(self, "_tex_array", None) else 1)
         for b in self._batches:
-            b.prog["u_vp"].write(vp_bytes)
-            b.set("u_segmentation", segmentation)
+            b.write("u_vp", vp_bytes, segmentation)
+            vao = b.vaos[segmentation]
             for first, count in b.ranges(vp):
-                b.vao.render(vertices=3 * count, first=3 * first)
+                vao.render(vertices=3 * count, first=3 * first)
         return fbo
 
     def render(self, view: Sequence[float], proj: Sequence[float], width: int, height: int) -> np.ndarray:
         """(height, width, 3) uint8 RGB, row 0 at the top (pybullet's order)."""
         fbo = self._draw(view, proj, width, height, segmentation=False)
-        # RGBA: Mesa reads it as a copy, RGB through a slow conversion (0.5 ms at 256 px)
+        # RGBA: Mesa reads it as a copy, RGB through a slow conversion (0.5 ms at 256 px); then
+        # cv2 flips and drops alpha in 65 µs at 256 px, where numpy's strided copy took 1.2 ms
         raw = np.frombuffer(fbo.read(components=4), dtype=np.uint8).reshape(height, width, 4)
-        return np.ascontiguousarray(raw[::-1, :, :3])
+        return cv2.cvtColor(cv2.flip(raw, 0), cv2.COLOR_RGBA2RGB)
 
     def segmentation(self, view: Sequence[float], proj: Sequence[float], width: int, height: int) -> np.ndarray:
         """(height, width) int: the pybullet body id seen in each pixel, −1 where nothing is."""

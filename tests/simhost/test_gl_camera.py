@@ -3,6 +3,9 @@ pybullet has them, tiny unchanged, meshes as scenes. Skipped (with the reason) w
 context can be created."""
 
 import hashlib
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pybullet as p
@@ -44,6 +47,34 @@ def test_both_renderers_see_the_same_bodies_in_the_same_pixels(scene_id: str) ->
     with World(scene, WorldSettings(renderer="gl")) as world:
         agree = segmentation_agreement(world, sample_poses(scene, 20, seed=1))
     assert agree.mean() >= 0.97, f"{scene_id}: {agree.round(3).tolist()}"
+
+
+# The GL frames and segmentation of three poses at both sizes, hashed: run here and in a child.
+_GL_FRAMES_DIGEST = """
+import hashlib
+from simhost.world.engine import World, WorldSettings
+from simhost.world.scenes import validation_scene
+h = hashlib.sha256()
+with World(validation_scene("val_05"), WorldSettings(renderer="gl")) as w:
+    for pose in ((0.3, 0.2, 1.5, 0.4), (-1.0, 1.0, 0.0594, 2.0), (0.0, 0.0, 1.5, -1.0)):
+        for size in (64, 256):
+            h.update(w.render(*pose, width=size, height=size).tobytes())
+            h.update(w.segmentation(*pose, width=size, height=size).tobytes())
+print(h.hexdigest())
+"""
+
+
+@needs_gl
+def test_llvmpipe_thread_count_changes_speed_not_pixels() -> None:
+    """LP_NUM_THREADS is a speed setting (gl_camera.DEFAULT_LP_THREADS): the frames drawn with
+    llvmpipe rasterising in the drawing thread and with two threads of its own are the same."""
+    def digest(threads: str) -> str:
+        env = {**os.environ, "LP_NUM_THREADS": threads}
+        done = subprocess.run([sys.executable, "-c", _GL_FRAMES_DIGEST], env=env, capture_output=True, text=True,
+                              timeout=120, check=True)
+        return done.stdout.split()[-1]
+
+    assert digest("0") == digest("2")
 
 
 @needs_gl
