@@ -20,8 +20,10 @@ Per robot, on one scene:
 - ``render``: camera frames by renderer (``tiny``, and ``gl`` where an EGL context can be made)
   and size (``"64"``, ``"256"``), p50 and p99 [ms], on the scene and (``render_mesh``) on a mesh
   of ≥ 100 000 triangles generated from it (`simhost.world.scene_mesh`, like a scanned
-  building); ``inproc_fps_by_renderer``: in-process evaluated frames/s per renderer and robot,
-  all measured in this run, one after the other.
+  building); ``inproc_fps_by_renderer``: in-process evaluated frames/s per renderer and robot
+  (the median of ``inproc_fps_rounds``). The renderers take turns, ``ROUNDS`` times, in both
+  comparisons: the machine is shared, and its speed drifts within a run by more than the
+  renderers differ at 64 px.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -214,28 +217,41 @@ def camera_path(scene: Scene, n: int) -> list[tuple[float, float, float, float]]
             for k in range(n)]
 
 
+ROUNDS = 4  # the renderers take turns this many times per size (and per robot for frames/s)
+
+
 def measure_render(scene: Scene, frames: int, sizes: tuple[int, ...] = RENDER_SIZES,
-                   renderers: tuple[str, ...] | None = None) -> dict:
+                   renderers: tuple[str, ...] | None = None, rounds: int = ROUNDS) -> dict:
     """{renderer: {str(size): p50/p99/mean ms}} of camera frames along `camera_path`, plus the
-    world's build time and (gl) the triangles drawn."""
+    world's build time and (gl) the triangles drawn.
+
+    The renderers take turns: each size's frames are cut into `rounds` runs of poses, and every
+    renderer draws run 1, then every renderer run 2, and so on, so that a shared machine slowing
+    down or speeding up during the measurement moves every renderer's figures, not one's
+    (the ratios are what is compared). Within a run each renderer draws its frames back to back."""
+    renderers = renderers or renderers_here()
+    path = camera_path(scene, frames)
     out: dict = {}
-    for renderer in renderers or renderers_here():
-        t0 = time.perf_counter()
-        with World(scene, WorldSettings(renderer=renderer)) as world:
-            path = camera_path(scene, frames)
+    with ExitStack() as stack:
+        worlds = {}
+        for renderer in renderers:
+            t0 = time.perf_counter()
+            world = stack.enter_context(World(scene, WorldSettings(renderer=renderer)))
             world.render(*path[0], width=sizes[0], height=sizes[0])  # the GL camera is built at its first frame
-            built = time.perf_counter() - t0
-            row: dict = {"build_s": round(built, 3)}
+            out[renderer] = {"build_s": round(time.perf_counter() - t0, 3)}
             if renderer == "gl":
-                row["triangles"] = world.gl_camera().triangles
-            for size in sizes:
-                samples = []
-                for pose in path:
-                    t = time.perf_counter()
-                    world.render(*pose, width=size, height=size)
-                    samples.append(time.perf_counter() - t)
-                row[str(size)] = stats_ms(samples)
-        out[renderer] = row
+                out[renderer]["triangles"] = world.gl_camera().triangles
+            worlds[renderer] = world
+        for size in sizes:
+            samples: dict[str, list[float]] = {r: [] for r in renderers}
+            for k in range(rounds):
+                for renderer, world in worlds.items():
+                    for pose in path[k::rounds]:
+                        t = time.perf_counter()
+                        world.render(*pose, width=size, height=size)
+                        samples[renderer].append(time.perf_counter() - t)
+            for renderer in renderers:
+                out[renderer][str(size)] = stats_ms(samples[renderer])
     return out
 
 
@@ -272,9 +288,10 @@ def run_speed(scene: Scene, frames: int = 600, size: int = 64, robots: tuple[str
                                            if inproc["frames_per_cpu_s"] and zenoh["frames_per_cpu_s"] else None),
         }
     if render_frames > 0:
-        results["inproc_fps_by_renderer"] = {
-            r: {robot: measure_inproc(scene, robot, frames, size, start, far_goal, r)["fps"] for robot in robots}
-            for r in renderers_here()}
+        by_round = inproc_fps_by_round(scene, robots, frames, size, start, far_goal)
+        results["inproc_fps_rounds"] = by_round
+        results["inproc_fps_by_renderer"] = {r: {robot: round(float(np.median(v)), 1) for robot, v in by.items()}
+                                             for r, by in by_round.items()}
         results["render"] = measure_render(scene, render_frames)
         results["render_speedup"] = render_speedups(results["render"])
         results["render_mesh"] = _measure_mesh(scene, render_frames, mesh_dir)
@@ -282,6 +299,18 @@ def run_speed(scene: Scene, frames: int = 600, size: int = 64, robots: tuple[str
             results["render_mesh_speedup"] = render_speedups(results["render_mesh"])
     results["lp_num_threads"] = os.environ.get("LP_NUM_THREADS")  # the GL camera sets it at its first frame
     return results
+
+
+def inproc_fps_by_round(scene: Scene, robots: tuple[str, ...], frames: int, size: int, start, goal,
+                        rounds: int = ROUNDS) -> dict[str, dict[str, list[float]]]:
+    """{renderer: {robot: [frames/s of each round]}}: `measure_inproc` for every renderer here,
+    the renderers taking turns round by round (as in `measure_render`); the figure is their median."""
+    out: dict[str, dict[str, list[float]]] = {r: {robot: [] for robot in robots} for r in renderers_here()}
+    for _ in range(rounds):
+        for robot in robots:
+            for r in out:
+                out[r][robot].append(measure_inproc(scene, robot, frames, size, start, goal, r)["fps"])
+    return out
 
 
 def _measure_mesh(scene: Scene, frames: int, mesh_dir: str | None) -> dict:
@@ -363,9 +392,19 @@ def format_speed(results: dict, before: dict | None = None) -> str:
         if speed:
             lines.append("tiny / gl: " + ", ".join(f"{k} px {v:.1f}x" for k, v in speed.items()))
     if results.get("inproc_fps_by_renderer"):
+        rounds = results.get("inproc_fps_rounds", {})
+        n_rounds = max((len(v) for by in rounds.values() for v in by.values()), default=1)
         lines += ["", "in-process evaluated frames/s by renderer: " + "; ".join(
             f"{r}: " + ", ".join(f"{robot} {fps:.0f}" for robot, fps in by.items())
-            for r, by in results["inproc_fps_by_renderer"].items())]
+            for r, by in results["inproc_fps_by_renderer"].items())
+            + f" (the median of {n_rounds} rounds, the renderers taking turns)"]
+        if "gl" in rounds and "tiny" in rounds:
+            parts = []
+            for robot in rounds["gl"]:
+                by_round = [g / t for g, t in zip(rounds["gl"][robot], rounds["tiny"][robot]) if t > 0]
+                overall = results["inproc_fps_by_renderer"]["gl"][robot] / results["inproc_fps_by_renderer"]["tiny"][robot]
+                parts.append(f"{robot} {overall:.2f}x (by round {min(by_round):.2f}-{max(by_round):.2f})")
+            lines.append("gl / tiny: " + ", ".join(parts))
     if before is not None:
         bm = before.get("machine", {})
         lines += ["", f"before ({bm.get('load_average')} load) -> now:"]

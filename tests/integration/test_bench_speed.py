@@ -9,7 +9,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from simhost.perf.speed import STAGES
+import statistics
+
+from simhost.perf.speed import ROUNDS, STAGES
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -23,6 +25,10 @@ def test_bench_speed_reports_stages_and_both_transports(tmp_path: Path) -> None:
     results = json.loads((tmp_path / "speed.json").read_text())
     renderers = set(results["inproc_fps_by_renderer"])
     assert "tiny" in renderers and renderers <= {"tiny", "gl"}
+    for renderer, by_robot in results["inproc_fps_rounds"].items():  # the renderers took turns, ROUNDS times
+        fps = by_robot["velocity"]
+        assert len(fps) == ROUNDS and all(f > 0 for f in fps)
+        assert results["inproc_fps_by_renderer"][renderer]["velocity"] == round(statistics.median(fps), 1)
     for table in ("render", "render_mesh"):  # every renderer at both sizes, on the scene and on the mesh
         assert set(results[table]) - {"mesh"} == renderers
         for renderer in renderers:
