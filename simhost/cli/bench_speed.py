@@ -14,7 +14,7 @@ from protocol.cli_errors import add_renamed_option
 from protocol.measurement import machine_info
 from simhost.cli.renderer_option import add_renderer_option, renderer_from
 from simhost.cli.size_option import add_size_option
-from simhost.perf.speed import format_speed, run_speed
+from simhost.perf.speed import ROUNDS, format_speed, run_speed
 from simhost.world.scene_ids import load_scene
 
 
@@ -27,8 +27,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     add_renamed_option(p, "--motor", "--robot", choices=("discrete", "velocity", "both"), default="both")
     p.add_argument("--compare", type=Path, default=None, help="an earlier `bench-speed --json` file to compare with")
     p.add_argument("--render-frames", type=int, default=100,
-                   help="camera frames per renderer and size in the renderer comparison (on the scene and on a"
-                        " generated mesh of >= 100 000 triangles); 0: skip it")
+                   help="camera poses per renderer and size in the renderer comparison (on the scene and on a"
+                        " generated mesh of >= 100 000 triangles), each drawn once a round, the renderers"
+                        f" taking turns ({ROUNDS} rounds); 0: skip it")
     p.add_argument("--json", type=Path, default=None)
     add_renderer_option(p)
     p.set_defaults(handler=run)

@@ -222,13 +222,14 @@ ROUNDS = 4  # the renderers take turns this many times per size (and per robot f
 
 def measure_render(scene: Scene, frames: int, sizes: tuple[int, ...] = RENDER_SIZES,
                    renderers: tuple[str, ...] | None = None, rounds: int = ROUNDS) -> dict:
-    """{renderer: {str(size): p50/p99/mean ms}} of camera frames along `camera_path`, plus the
-    world's build time and (gl) the triangles drawn.
+    """{renderer: {str(size): p50/p99/mean ms}} of `rounds` × `frames` camera frames along
+    `camera_path`, plus the world's build time and (gl) the triangles drawn.
 
-    The renderers take turns: each size's frames are cut into `rounds` runs of poses, and every
-    renderer draws run 1, then every renderer run 2, and so on, so that a shared machine slowing
-    down or speeding up during the measurement moves every renderer's figures, not one's
-    (the ratios are what is compared). Within a run each renderer draws its frames back to back."""
+    The renderers take turns, `rounds` times per size: each draws the whole path, then the next
+    renderer, and again, so that a shared machine slowing down or speeding up during the
+    measurement moves every renderer's figures, not one's (the ratios are what is compared). A
+    turn is the whole path, not a few frames: after another renderer's turn the first frames are
+    slower (caches), and short turns would measure that."""
     renderers = renderers or renderers_here()
     path = camera_path(scene, frames)
     out: dict = {}
@@ -246,7 +247,7 @@ def measure_render(scene: Scene, frames: int, sizes: tuple[int, ...] = RENDER_SI
             samples: dict[str, list[float]] = {r: [] for r in renderers}
             for k in range(rounds):
                 for renderer, world in worlds.items():
-                    for pose in path[k::rounds]:
+                    for pose in path:
                         t = time.perf_counter()
                         world.render(*pose, width=size, height=size)
                         samples[renderer].append(time.perf_counter() - t)

@@ -34,7 +34,7 @@ def test_bench_speed_reports_stages_and_both_transports(tmp_path: Path) -> None:
         for renderer in renderers:
             for size in ("64", "256"):
                 cell = results[table][renderer][size]
-                assert cell["n"] == 8 and 0 < cell["p50_ms"] <= cell["p99_ms"]
+                assert cell["n"] == ROUNDS * 8 and 0 < cell["p50_ms"] <= cell["p99_ms"]
     assert results["render_mesh"].get("gl", {}).get("triangles", 100_000) >= 100_000
     r = results["robots"]["velocity"]
     stages = r["stages"]["stages"]
