@@ -56,6 +56,12 @@ def escape_rules(rules: AgentSettings, motor: str) -> cx.EscapeRules:
         tangent=rules.rule("tangent_formula"))
 
 
+def _arena_key(rules: AgentSettings) -> tuple:
+    """What an MB arena is built from: two rule sets with the same key can share one arena."""
+    return (tuple(getattr(rules, f) for f in ARENA_FIELDS), rules.history_length(), rules.consolidation,
+            rules.history_padding)
+
+
 class Agent:
     """Insect-inspired point-goal navigator (Lu & Webb's MB-CX model).
 
@@ -90,7 +96,8 @@ class Agent:
     but skips vision and MB (φ = 0, no learning); ``full`` runs everything.
     The rules of ``settings.profile`` (``controller/profiles.py``) are filled in for the motor
     at ``start_episode``; the MB arena is built for them (once, unless a later episode's motor
-    needs another arena size).
+    needs another arena size; an arena built for the other motor is then kept, and taken up again,
+    its memory reset, when that motor comes back).
     """
 
     def __init__(self, settings: AgentSettings | None = None, motor: str = "discrete") -> None:
@@ -103,6 +110,7 @@ class Agent:
         self._turn = math.radians(s.discrete_turn_deg)
         self._rules = s.for_motor(motor)
         self._mb = MushroomBody(self._rules, motor)
+        self._other_arenas: dict[tuple, MushroomBody] = {}  # built for another motor's rules (start_episode)
         self._vision = Vision(self._rules, motor)
         self._configure(motor)
         self._last_action: str | None = None  # for the published action filter
@@ -161,14 +169,17 @@ class Agent:
             raise ValueError(f"success_radius: expected finite > 0 m, got {success_radius!r}")
         rules = self.settings.for_motor(motor)
         if rules != self._rules:
-            if any(getattr(rules, f) != getattr(self._rules, f) for f in ARENA_FIELDS) or \
-                    rules.history_length() != self._rules.history_length() or \
-                    rules.consolidation != self._rules.consolidation or \
-                    rules.history_padding != self._rules.history_padding:
+            arena = _arena_key(rules)
+            if arena != _arena_key(self._rules):
                 if not reset_memory:
                     raise ValueError(f"motor: a {motor} episode needs another MB arena than the "
                                      "one holding the memory to keep")
-                self._mb = MushroomBody(rules, motor)
+                # The other motor's arena is kept for when that motor comes back (its memory is
+                # reset below, as a new one's would be): drawing a discrete arena's connectivity
+                # took 0.4 s, and the benchmark alternates the two robots' episodes.
+                self._other_arenas[_arena_key(self._rules)] = self._mb
+                kept = self._other_arenas.pop(arena, None)
+                self._mb = kept if kept is not None else MushroomBody(rules, motor)
             if rules.pn_mapping != self._rules.pn_mapping:
                 self._vision = Vision(rules, motor)
             self._rules = rules

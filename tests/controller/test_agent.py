@@ -257,3 +257,27 @@ def test_v3_an_escape_end_takes_its_side_from_this_frames_steering_error(frames,
     assert out[end].phi == pytest.approx(PI * (0.5 - out[end].z_right), abs=1e-6) and out[end].phi < -1.0
     assert out[end].learned == learned_at_end
     assert events[1:] == ([(end, learned_at_end)] if learned_at_end != (0, 0) else [])
+
+
+def test_an_arena_kept_for_the_other_motor_behaves_as_a_new_one(frames):
+    """The published profile's velocity arena is smaller (rule V7): an agent alternating the two
+    robots' episodes keeps both arenas, and an arena taken up again (its memory reset) gives the
+    outputs a new agent's gives."""
+    def episode(agent: Agent, motor: str) -> list:
+        agent.start_episode((100.0, 0.0), 0.2, motor)
+        agent.start_trial(1)
+        out = run(agent, frames, 60, {10: LEFT_HIT, 30: RIGHT_HIT})
+        agent.end_trial(False, 3.0)
+        return out
+
+    settings = AgentSettings(profile="published")
+    agent = Agent(settings, motor="discrete")
+    first_discrete = episode(agent, "discrete")
+    discrete_arena = agent._mb
+    velocity = episode(agent, "velocity")
+    assert agent._mb is not discrete_arena and agent._mb.n_kc < discrete_arena.n_kc
+    again = episode(agent, "discrete")
+    assert agent._mb is discrete_arena  # kept, not drawn again
+    assert again == first_discrete == episode(Agent(settings, motor="discrete"), "discrete")
+    assert velocity == episode(Agent(settings, motor="velocity"), "velocity")
+    assert any(o.learned != (0, 0) for o in again)  # the episodes learned: memory was there to reset
