@@ -245,7 +245,7 @@ def measure_render(scene: Scene, frames: int, sizes: tuple[int, ...] = RENDER_SI
             worlds[renderer] = world
         for size in sizes:
             samples: dict[str, list[float]] = {r: [] for r in renderers}
-            for k in range(rounds):
+            for _ in range(rounds):
                 for renderer, world in worlds.items():
                     for pose in path:
                         t = time.perf_counter()
