@@ -169,15 +169,15 @@ class Agent:
             raise ValueError(f"success_radius: expected finite > 0 m, got {success_radius!r}")
         rules = self.settings.for_motor(motor)
         if rules != self._rules:
-            arena = _arena_key(rules)
-            if arena != _arena_key(self._rules):
+            arena, current = _arena_key(rules), _arena_key(self._rules)
+            if arena != current:
                 if not reset_memory:
                     raise ValueError(f"motor: a {motor} episode needs another MB arena than the "
                                      "one holding the memory to keep")
                 # The other motor's arena is kept for when that motor comes back (its memory is
                 # reset below, as a new one's would be): drawing a discrete arena's connectivity
                 # took 0.4 s, and the benchmark alternates the two robots' episodes.
-                self._other_arenas[_arena_key(self._rules)] = self._mb
+                self._other_arenas[current] = self._mb
                 kept = self._other_arenas.pop(arena, None)
                 self._mb = kept if kept is not None else MushroomBody(rules, motor)
             if rules.pn_mapping != self._rules.pn_mapping:

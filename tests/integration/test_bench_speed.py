@@ -5,11 +5,10 @@ in-process and Zenoh frames/s come from the same run."""
 from __future__ import annotations
 
 import json
+import statistics
 import subprocess
 import sys
 from pathlib import Path
-
-import statistics
 
 from simhost.perf.speed import ROUNDS, STAGES
 
