@@ -23,6 +23,9 @@ class Capture:
     y: float  # [m]
     heading: float  # [rad] CCW from +x
     collision: Collision = field(default_factory=lambda: Collision(hit=False))  # of the step that led here
+    # the camera lost this tick's image: in real time no frame goes out (the gate carries its
+    # collision to the next one); in lockstep the frame goes out with the last image sent
+    dropped: bool = False
 
 
 def frame_of(seq: int, t: float, applied_seq: int, capture: Capture) -> Frame:

@@ -11,7 +11,9 @@ driver acts on a command when it arrives (an answer within that part of the peri
   ends at once;
 - a discrete action is applied once, a velocity command drives until a newer one or the deadman;
 - the trial ends by its end rule (`EndRule`): an applied `stop`, or the centre within a radius of
-  the goal, or after `max_frames` frames.
+  the goal, or after `max_frames` frames;
+- a tick whose image the camera lost (`Capture.dropped`) publishes no frame; a collision felt at
+  that tick goes out with the next frame published, so no bumper event is lost.
 
 `RealtimeGate` decides (pure: every time is given to it); `run_gated` is the loop that sleeps,
 captures, publishes and drives, with its clock injected (`Clock`) so a test can run it on fake time.
@@ -19,13 +21,14 @@ captures, publishes and drives, with its clock injected (`Clock`) so a test can 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable, Protocol
 
 from protocol.capture import Capture, frame_of
-from protocol.messages import CONTROL_HZ, Command, Frame
+from protocol.messages import CONTROL_HZ, Collision, Command, Frame
 from protocol.motors import DISCRETE_MODE
 
 
@@ -80,6 +83,7 @@ class Decision:
 @dataclass
 class RealtimeResult:
     frames: int = 0  # frames published
+    dropped_frames: int = 0  # ticks whose image the camera lost: no frame published
     applied: int = -1  # seq of the last command applied
     commands_applied: int = 0
     deadman_stops: int = 0  # times the motors were stopped for want of a fresh command
@@ -101,6 +105,7 @@ class RealtimeGate:
         self.seen = -1  # seq of the newest command looked at (applied, or stale)
         self._current: Command | None = None
         self._current_at = -math.inf  # [s] capture time (tick) of the frame `_current` answers
+        self._unsent: Collision | None = None  # felt at a tick whose frame was not published
 
     def tick(self, n: int) -> float:
         return self.t0 + n * self.settings.period
@@ -114,7 +119,17 @@ class RealtimeGate:
         if lateness > self.settings.period:
             self.result.late_ticks += 1
 
-    def frame(self, n: int, now: float, capture: Capture) -> Frame:
+    def frame(self, n: int, now: float, capture: Capture) -> Frame | None:
+        """Frame n to publish, or None when the camera lost its image (module doc)."""
+        if capture.dropped:
+            self.result.dropped_frames += 1
+            if capture.collision.hit:
+                self._unsent = capture.collision
+            return None
+        if self._unsent is not None:
+            if not capture.collision.hit:
+                capture = dataclasses.replace(capture, collision=self._unsent)
+            self._unsent = None
         self.result.frames += 1
         return frame_of(self.first_seq + n, now - self.t0, self.result.applied, capture)
 
@@ -202,7 +217,9 @@ def run_gated(
         if rule.ends_at(sample):
             halt()
             return gate.end("within")
-        link.publish(gate.frame(n, now, sample))
+        frame = gate.frame(n, now, sample)
+        if frame is not None:
+            link.publish(frame)
         _wait_until(gate.apply_at(n), clock)
         newest, _ = link.latest_command(newer_than=gate.seen)  # the link keeps only the newest
         decision = gate.take(clock.now(), newest, link.controller.present)

@@ -367,8 +367,8 @@ class FilteredBody:
     def __init__(self, body: SimBody, filt: PublishedActionFilter) -> None:
         self.body, self.filt, self.motor = body, filt, body.motor
 
-    def reset(self, x: float, y: float, yaw: float) -> None:
-        self.body.reset(x, y, yaw)
+    def reset(self, x: float, y: float, yaw: float, episode: str = "", trial: int = 1) -> None:
+        self.body.reset(x, y, yaw, episode, trial)
 
     def step(self, command: Command | None) -> None:
         if command is not None and command.action is not None:
@@ -377,6 +377,9 @@ class FilteredBody:
 
     def sense(self):
         return self.body.sense()
+
+    def truth(self):
+        return self.body.truth()
 
 
 def _mapped_agent(mapping: str) -> Callable[[AgentSettings], Agent]:

@@ -21,7 +21,7 @@ from controller.settings import AgentSettings
 from protocol.helpers.cli_errors import UsageError
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
 from simhost.cli.options import (add_agent_option, add_frames_option, add_motor_option, add_out_option,
-                                 add_trials_option, body_from, motors_from, positive_int, renderer_from, task_from)
+                                 add_trials_option, body_from, motors_from, senses_record, positive_int, renderer_from, task_from)
 from simhost.experiments.bench import select_episodes, session_line, unfinished, write_bench_outputs
 from simhost.experiments.jobs import RUN_OWNED_SETTINGS, bench_runs, job_from_episode
 from simhost.experiments.results_log import ResultsLog, read_lines
@@ -83,7 +83,8 @@ def run(args: argparse.Namespace) -> int:
                                     "renderer": renderer_from(args), "image_size": args.size,
                                     "profile": profile, **({"agent": args.agent} if args.agent else {}),
                                     "task": {m: t.name for m, t in tasks.items()},
-                                    **({"chassis": args.chassis} if args.chassis else {})})
+                                    **({"chassis": args.chassis} if args.chassis else {}),
+                                    **senses_record(list(bodies.values()))})
     print(f"bench: {len(jobs)} episodes ({len(results.finished & {j.key for j in jobs})} already done),"
           f" {trials} trials × {', '.join(f'{t.max_frames} frames ({m}: {t.name})' for m, t in tasks.items())},"
           f" {args.workers} workers, {args.transport} transport, {args.backend} backend,"

@@ -19,7 +19,7 @@ from typing import Callable
 
 from protocol.helpers.cli_errors import UsageError, add_renamed_option
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
-from simhost.cli.options import (add_agent_option, add_frames_option, add_out_option, body_from, positive_int,
+from simhost.cli.options import (add_agent_option, add_frames_option, add_out_option, body_from, senses_record, positive_int,
                                  renderer_from, task_from)
 from simhost.experiments import conformance, velocity_conformance
 from simhost.experiments.bench import session_line, unfinished
@@ -96,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
                        args.limit)
     results = ResultsLog(args.out, {"kind": "conformance", "frames": task.max_frames, "seeds": list(args.seeds),
                                     "renderer": renderer_from(args), "image_size": args.size, "motor": args.motor,
-                                    "task": task.name, **({"agent": args.agent} if args.agent else {})})
+                                    "task": task.name, **({"agent": args.agent} if args.agent else {}),
+                                    **senses_record([jobs[0].body])})
     print(f"conformance ({args.motor}): {len(jobs)} episodes × (A2 + {len(args.seeds)} MB seeds),"
           f" {args.workers} workers → {args.out}")
     stats = run_pending(jobs, results, pool_settings(args, args.out), backend=args.backend, address=args.address)

@@ -8,7 +8,7 @@ import os
 from pathlib import Path
 
 from protocol.helpers.cli_errors import UsageError
-from simhost.cli.options import add_camera_options, add_chassis_option, add_task_option
+from simhost.cli.options import add_camera_options, add_senses_options, add_chassis_option, add_task_option
 from simhost.experiments.links import TRANSPORTS
 from simhost.experiments.runner import BACKENDS
 from simhost.experiments.workers import PoolSettings
@@ -32,6 +32,7 @@ def add_evaluation_options(p: argparse.ArgumentParser) -> None:
     add_task_option(p)
     add_chassis_option(p)
     add_camera_options(p)
+    add_senses_options(p)
 
 
 def pool_settings(args: argparse.Namespace, out: Path) -> PoolSettings:

@@ -10,8 +10,8 @@ from pathlib import Path
 
 from protocol.robot_link import RobotLink, RobotLinkSettings
 from protocol.transport import ZenohSettings, free_tcp_endpoint
-from simhost.cli.options import (add_camera_options, add_frames_option, add_link_options, add_motor_option,
-                                 add_out_option, add_task_option, add_trials_option, camera_from, task_from)
+from simhost.cli.options import (add_camera_options, add_senses_options, add_frames_option, add_link_options, add_motor_option,
+                                 add_out_option, add_task_option, add_trials_option, camera_from, senses_from, task_from)
 from simhost.task.episode_runner import EpisodePlan, run_episode
 from simhost.transport.launch import controller_process
 from simhost.world.kinematic import KinematicRobot, KinematicSettings, room_with_obstacle
@@ -29,13 +29,15 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     add_link_options(p)
     add_out_option(p, Path("results/kinematic"))
     add_camera_options(p, renderer=False)  # the kinematic body ray-casts its frames
+    add_senses_options(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
     log = logging.getLogger("simhost.world.kinematic")
     args.out.mkdir(parents=True, exist_ok=True)
-    robot = KinematicRobot(room_with_obstacle(), KinematicSettings(motor=args.motor, camera=camera_from(args)))
+    robot = KinematicRobot(room_with_obstacle(), KinematicSettings(motor=args.motor, camera=camera_from(args),
+                                                                  senses=senses_from(args, args.motor)))
     plan = EpisodePlan("kinematic-0", start=(1.0, 3.0, 0.0), goal=(5.0, 3.0), motor=args.motor,
                        task=task_from(args, args.motor), agent={"variant": args.variant}, max_trials=args.trials)
     rows = []

@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 
 from protocol.helpers.cli_errors import UsageError
-from simhost.cli.options import (add_camera_options, add_chassis_option, add_motor_option, add_task_option, body_from,
+from simhost.cli.options import (add_camera_options, add_senses_options, add_chassis_option, add_motor_option, add_task_option, body_from,
                                  task_from)
 from simhost.perf.latency import MAX_SECONDS, format_table, run_latency
 
@@ -30,6 +30,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--json", type=Path, default=None)
     add_chassis_option(p)
     add_camera_options(p)
+    add_senses_options(p)
     p.set_defaults(handler=run)
 
 

@@ -11,7 +11,7 @@ import statistics
 from pathlib import Path
 
 from protocol.helpers.measurement import machine_info
-from simhost.cli.options import (add_camera_options, add_chassis_option, add_frames_option, add_motor_option,
+from simhost.cli.options import (add_camera_options, add_senses_options, add_chassis_option, add_frames_option, add_motor_option,
                                  add_task_option, body_from, positive_int, task_from)
 from simhost.perf.live_view import measure
 from simhost.world.scene_ids import load_scene
@@ -29,6 +29,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--json", type=Path, default=None)
     add_chassis_option(p)
     add_camera_options(p)
+    add_senses_options(p)
     p.set_defaults(handler=run)
 
 

@@ -17,6 +17,8 @@ from controller.settings import AgentSettings
 from protocol.helpers.cli_errors import UsageError, add_renamed_option
 from protocol.messages import FRAME_SIDE, MAX_IMAGE_SIDE
 from protocol.motors import DEFAULT_MOTOR
+from simhost.senses.parse import parse_senses
+from simhost.senses.settings import SenseSettings
 from simhost.world.motors import sim_motor, sim_motor_names
 from simhost.task.tasks import MAX_FRAMES, TASKS, Task, task_named
 from simhost.world.camera import DEFAULT_RENDERER, MIN_SIDE, RENDERER_CHOICES, CameraSettings, resolve_renderer
@@ -131,6 +133,31 @@ def add_camera_options(p: argparse.ArgumentParser, renderer: bool = True) -> Non
                         " where an EGL context can be created, else tiny, saying why)")
 
 
+def add_senses_options(p: argparse.ArgumentParser) -> None:
+    """`--senses ideal|typical|FILE.json` and `--sense SECTION.SETTING=VALUE` (repeated): what the
+    robot measures, apart from what the world is (docs/senses.md)."""
+    p.add_argument("--senses", default="ideal", metavar="SET",
+                   help="what the robot measures (docs/senses.md): ideal (default: the truth, exact steps), typical"
+                        " (each robot's real counterpart: odometry with a gyro, bumper zones, a noisy camera,"
+                        " noisy motors) or a FILE.json of {section: {setting: value}} over ideal")
+    p.add_argument("--sense", action="append", default=[], metavar="SECTION.SETTING=VALUE",
+                   help="one setting over --senses, e.g. odometry.gyro_drift_deg_min=0 (repeat for more)")
+
+
+def senses_from(args: argparse.Namespace, motor: str) -> SenseSettings:
+    """The senses `--senses` and `--sense` give `motor`'s robot (a UsageError naming what is wrong)."""
+    try:
+        return parse_senses(args.senses, args.sense, motor)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def senses_record(bodies: list[SimBodySettings]) -> dict:
+    """What run.json records of the bodies' senses: {motor: the settings away from ideal} for each
+    body that is not ideal ({} when all are: a directory made before senses reads the same)."""
+    return {"senses": {b.motor: b.senses.changes() for b in bodies if not b.senses.is_ideal}}
+
+
 def renderer_from(args: argparse.Namespace) -> str:
     """"gl" or "tiny": what `--renderer` resolves to on this machine (a UsageError saying why when
     gl was asked for and cannot run)."""
@@ -175,9 +202,9 @@ def camera_from(args: argparse.Namespace, enabled: bool = True) -> CameraSetting
 
 def body_from(args: argparse.Namespace, motor: str, seed: int = 0) -> SimBodySettings:
     """The simulated body `args` describe for `motor`: the camera (`--size`), the world's renderer
-    (`--renderer`, resolved here), the robot's build (`--chassis`)."""
+    (`--renderer`, resolved here), the robot's build (`--chassis`), its senses (`--senses`, `--sense`)."""
     return SimBodySettings(motor=motor, robot=chassis_from(args, motor), camera=camera_from(args),
-                           world=WorldSettings(renderer=renderer_from(args)), seed=seed)
+                           world=WorldSettings(renderer=renderer_from(args)), senses=senses_from(args, motor), seed=seed)
 
 
 # --- the link to a controller, and the output -------------------------------------------------------

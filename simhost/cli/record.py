@@ -18,9 +18,9 @@ from pathlib import Path
 
 from protocol.robot_link import RobotLink, RobotLinkSettings
 from protocol.transport import ZenohSettings, free_tcp_endpoint
-from simhost.cli.options import (add_camera_options, add_chassis_option, add_frames_option, add_link_options,
+from simhost.cli.options import (add_camera_options, add_senses_options, add_chassis_option, add_frames_option, add_link_options,
                                  add_motor_option, add_task_option, add_trials_option, body_from, camera_from,
-                                 task_from)
+                                 senses_from, task_from)
 from simhost.world.motors import sim_motor
 from simhost.task.episode_runner import EpisodePlan, run_episode
 from simhost.transport.launch import controller_process
@@ -45,6 +45,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     add_link_options(p)
     add_chassis_option(p)
     add_camera_options(p)
+    add_senses_options(p)
     p.set_defaults(handler=run)
 
 
@@ -54,7 +55,8 @@ def _plan_and_body(args: argparse.Namespace, stack: ExitStack):
         from simhost.viz.scene_markers import scene_from_rects
         from simhost.world.kinematic import KinematicRobot, KinematicSettings, room_with_obstacle
 
-        body = KinematicRobot(room_with_obstacle(), KinematicSettings(motor=args.motor, camera=camera_from(args)))
+        body = KinematicRobot(room_with_obstacle(), KinematicSettings(motor=args.motor, camera=camera_from(args),
+                                                                     senses=senses_from(args, args.motor)))
         scene = scene_from_rects(room_with_obstacle())
         plan = EpisodePlan("kinematic-0", start=(1.0, 3.0, 0.0), goal=(5.0, 3.0), motor=args.motor, task=task,
                            agent={"variant": args.variant}, max_trials=args.trials, stop_when_learnt=False,
@@ -92,10 +94,11 @@ def run(args: argparse.Namespace) -> int:
         link = stack.enter_context(RobotLink(RobotLinkSettings(robot_id=args.robot_id,
                                                                zenoh=ZenohSettings(connect=(endpoint,)),
                                                                wait_controller_s=args.wait)))
-        recorder = attach(stack, link, robot_id=args.robot_id, scene=scene, record=args.out, metadata=metadata,
-                          video_dir=None).recorder  # closed before the link
+        attached = attach(stack, link, robot_id=args.robot_id, scene=scene, record=args.out, metadata=metadata,
+                          video_dir=None)
+        recorder = attached.recorder  # closed before the link
         link.wait_for_controller()
-        records = run_episode(link, body, plan, log=log)
+        records = run_episode(link, body, plan, on_trial=attached.on_trial, log=log)
     counts = {topic.rsplit("/", 1)[-1]: n for topic, n in recorder.counts.items()}
     for r in records:
         print(f"trial {r.spec.trial}: {r.outcome}, {r.frames} frames, {r.collisions} collisions")

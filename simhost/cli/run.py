@@ -16,7 +16,7 @@ from tqdm import tqdm
 from protocol.helpers.cli_errors import UsageError
 from protocol.robot_link import RobotLink, RobotLinkSettings
 from protocol.transport import ZenohSettings, free_tcp_endpoint
-from simhost.cli.options import (add_agent_option, add_camera_options, add_chassis_option, add_frames_option,
+from simhost.cli.options import (add_agent_option, add_camera_options, add_senses_options, add_chassis_option, add_frames_option,
                                  add_link_options, add_motor_option, add_out_option, add_task_option,
                                  add_trials_option, body_from, renderer_from, task_from)
 from simhost.cli.ray_progress import RayProgress
@@ -80,6 +80,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     add_viz_options(p)  # --record, --video, --live, --live-port (simhost/viz/run_options.py)
     add_chassis_option(p)
     add_camera_options(p)
+    add_senses_options(p)
     p.set_defaults(handler=run)
 
 
@@ -165,7 +166,7 @@ def run(args: argparse.Namespace) -> int:
                                   robot_height=record.shape.height)
             link.wait_for_controller()
             bar = tqdm(total=plan.max_trials, unit="trial", desc="trials")  # after the waits, which may fail
-            records = run_episode(link, body, plan, on_trial=on_trial, log=log)
+            records = run_episode(link, body, plan, on_trial=lambda r: (on_trial(r), attached.on_trial(r)), log=log)
             bar.close()
             wall = time.monotonic() - started
             _write_results(args, episode, scene, plan, records, wall, renderer, record.shape.height)

@@ -15,7 +15,7 @@ import json
 from pathlib import Path
 
 from protocol.helpers.cli_errors import UsageError
-from simhost.cli.options import (add_agent_option, add_camera_options, add_chassis_option, add_frames_option,
+from simhost.cli.options import (add_agent_option, add_camera_options, add_senses_options, add_chassis_option, add_frames_option,
                                  add_motor_option, add_out_option, add_robot_id_option, add_task_option,
                                  add_trials_option, body_from, task_from)
 from simhost.perf.soak import SoakSettings, format_summary, run_soak
@@ -43,6 +43,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar or per-window lines")
     add_chassis_option(p)
     add_camera_options(p)
+    add_senses_options(p)
     p.set_defaults(handler=run)
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from protocol.helpers.cli_errors import add_renamed_option
 from protocol.helpers.measurement import machine_info
-from simhost.cli.options import (add_camera_options, add_chassis_option, add_motor_option, add_task_option, body_from,
+from simhost.cli.options import (add_camera_options, add_senses_options, add_chassis_option, add_motor_option, add_task_option, body_from,
                                  motors_from, positive_int, task_from)
 from simhost.perf.speed import ROUNDS, format_speed, run_speed
 from simhost.world.scene_ids import load_scene
@@ -34,6 +34,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--json", type=Path, default=None)
     add_chassis_option(p)
     add_camera_options(p)
+    add_senses_options(p)
     p.set_defaults(handler=run)
 
 

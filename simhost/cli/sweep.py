@@ -10,7 +10,7 @@ from pathlib import Path
 
 from protocol.helpers.cli_errors import UsageError
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
-from simhost.cli.options import (add_agent_option, add_frames_option, add_out_option, add_trials_option, body_from,
+from simhost.cli.options import (add_agent_option, add_frames_option, add_out_option, add_trials_option, body_from, senses_record,
                                  renderer_from, task_from)
 from simhost.experiments.bench import session_line, unfinished
 from simhost.experiments.results_log import ResultsLog, read_lines
@@ -119,7 +119,8 @@ def run(args: argparse.Namespace) -> int:
                                     "task": task.name, **({"chassis": args.chassis} if args.chassis else {}),
                                     **({"agent": args.agent} if args.agent else {}),
                                     **({"episode_rule": rule} if rule != "geometry" else {}),
-                                    **({"a2_solved_from": str(args.a2_solved_from)} if args.a2_solved_from else {})})
+                                    **({"a2_solved_from": str(args.a2_solved_from)} if args.a2_solved_from else {}),
+                                    **senses_record([jobs[0].body])})
     print(f"sweep: episode {episode.episode_id} (scene {episode.scene_id}, {episode.euclidean_distance:.2f} m"
           f" straight, {episode.geodesic_length:.2f} m geodesic), {len(cells)} cells ({args.grid} grid),"
           f" full and A2, {trials} trials × {task.max_frames} frames ({task.name}), {args.workers} workers,"

@@ -172,7 +172,8 @@ def make_body(job: EpisodeJob, render_cache=None) -> Body:
     if job.scene_id == "kinematic":
         from simhost.world.kinematic import KinematicRobot, KinematicSettings, room_with_obstacle
 
-        return KinematicRobot(room_with_obstacle(), KinematicSettings(motor=job.motor, camera=job.body.camera))
+        return KinematicRobot(room_with_obstacle(), KinematicSettings(motor=job.motor, camera=job.body.camera,
+                                                                      senses=job.body.senses, seed=job.body.seed))
     from simhost.world.scene_ids import load_scene
     from simhost.world.sim_body import SimBody
 
@@ -198,7 +199,8 @@ def trial_line(job: EpisodeJob, run: RunSpec, record: TrialRecord, n_run_trials:
         "profile": (record.agent or {}).get("profile"),  # what the controller ran, its overrides
         "overrides": {k: v for k, v in (record.agent or {}).items() if k not in ("variant", "profile")},
         "task": job.task.name, "reason": record.reason[:200], "wall_s": round(record.wall_s, 3),
-        "renderer": job.body.world.renderer, "image_size": job.body.camera.width, **job.extra,
+        "renderer": job.body.world.renderer, "image_size": job.body.camera.width,
+        "senses": job.body.senses.changes(), **job.extra,
     }
 
 

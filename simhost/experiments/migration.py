@@ -35,8 +35,10 @@ RENAMED_VALUES: dict[str, dict[Any, Any]] = {
 LEGACY_IMAGE_SIZE = 64  # [px] every frame before `--size` (and lines at this size did not say it)
 # Trial-line fields added after the first results, with the value every earlier line implied: the
 # linear channel's noise (no noise before it existed), the camera (TinyRenderer before the GL camera).
-ADDED_FIELDS: dict[str, Any] = {"sigma_v": 0.0, "bias_v": 0.0, "renderer": "tiny", "image_size": LEGACY_IMAGE_SIZE}
-ADDED_RUN_FIELDS: dict[str, Any] = {"renderer": "tiny", "image_size": LEGACY_IMAGE_SIZE}
+# "senses": {} is the ideal senses (the truth), all there was before bodies had senses
+ADDED_FIELDS: dict[str, Any] = {"sigma_v": 0.0, "bias_v": 0.0, "renderer": "tiny", "image_size": LEGACY_IMAGE_SIZE,
+                                "senses": {}}
+ADDED_RUN_FIELDS: dict[str, Any] = {"renderer": "tiny", "image_size": LEGACY_IMAGE_SIZE, "senses": {}}
 
 
 def _renamed(d: dict[str, Any]) -> dict[str, Any]:

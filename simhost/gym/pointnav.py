@@ -31,13 +31,20 @@ Reward: 1 on success, else 0 (a sparse reward; shaping is the caller's, e.g. fro
 task's, 500, unless ``max_frames`` says otherwise) without success (outcome ``timeout``; under
 ``igibson_authors`` a last frame within the success radius is a success, so ``terminated``).
 
+The observation is what the robot measures (the body's senses, ``SimBodySettings.senses``,
+docs/senses.md): with ``typical`` senses the goal vector comes from odometry that drifts and the
+collision from bumper zones, as in Habitat's setting without GPS+compass. ``info`` keeps the truth
+apart.
+
 ``info``: ``episode_id``, ``success``, ``spl`` (0 until the end; None without a geodesic length),
-``collisions`` (frames in contact so far), ``distance_to_goal`` [m] (Euclidean, centre to goal),
-``path_length`` [m], ``frames``, and what a controller working in the world frame needs:
-``pose`` (x, y, heading) [m, m, rad], ``goal`` (x, y) [m], ``success_radius`` [m] (the score's),
-``stop_radius`` [m] (where the trial ends and a controller should stop: the velocity robot's radius,
-0.084 m, under ``igibson_authors`` (V11); else the success radius), ``task`` (its name),
-``collision_direction`` [rad, world frame]. At the end also ``outcome`` and ``reason``.
+``collisions`` (frames in contact so far, the truth's), ``distance_to_goal`` [m] (Euclidean, true
+centre to goal), ``path_length`` [m] (the truth's), ``frames``, ``true_pose`` (x, y, heading)
+[m, m, rad] and ``true_collision_direction`` [rad, world frame] (the world as it is), and what a
+controller working in the world frame needs, as the robot measures it: ``pose`` (x, y, heading)
+[m, m, rad], ``goal`` (x, y) [m], ``success_radius`` [m] (the score's), ``stop_radius`` [m] (where
+the trial ends and a controller should stop: the velocity robot's radius, 0.084 m, under
+``igibson_authors`` (V11); else the success radius), ``task`` (its name), ``collision_direction``
+[rad, world frame]. At the end also ``outcome`` and ``reason``.
 
 ``reset(seed=...)`` picks the episode with the environment's generator (the same seed, the same
 episode); ``options={"episode_id": ...}`` or ``{"index": ...}`` picks one by name or position.
@@ -229,12 +236,13 @@ class PointNavEnv(gym.Env):
         assert e is not None and trial is not None and self._state is not None
         record = trial.record if trial.done else None
         x, y, heading, collision = self._state
+        truth = trial.truth
         info = {
             "episode_id": e.episode_id,
             "success": bool(record is not None and record.outcome == "success"),
             "spl": record.spl if record is not None else (0.0 if e.geodesic_length else None),
             "collisions": trial.record.collisions,
-            "distance_to_goal": math.hypot(e.goal_xy[0] - x, e.goal_xy[1] - y),
+            "distance_to_goal": math.hypot(e.goal_xy[0] - truth.x, e.goal_xy[1] - truth.y),
             "path_length": trial.record.path_length,
             "frames": trial.record.frames,
             "pose": (x, y, heading),
@@ -243,6 +251,8 @@ class PointNavEnv(gym.Env):
             "stop_radius": self.stop_radius or e.success_radius,  # where a controller stops (V11: the robot's radius)
             "task": self.task.name,
             "collision_direction": collision.direction,
+            "true_pose": (truth.x, truth.y, math.remainder(truth.heading, math.tau)),
+            "true_collision_direction": truth.collision.direction,
         }
         if record is not None:
             info["outcome"], info["reason"] = record.outcome, record.reason

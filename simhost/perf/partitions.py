@@ -43,6 +43,7 @@ from pathlib import Path
 import zenoh
 
 from protocol.capture import Capture
+from simhost.senses.robot_senses import Truth
 from protocol.codec import decode
 from protocol.helpers.measurement import machine_info
 from protocol.messages import Command, EpisodeStart, TrialStart
@@ -111,8 +112,8 @@ class _StepLog:
         self.robot, self.motor = robot, robot.motor
         self.steps: list[tuple[float, int | None, float, float]] = []
 
-    def reset(self, x: float, y: float, yaw: float) -> None:
-        self.robot.reset(x, y, yaw)
+    def reset(self, x: float, y: float, yaw: float, episode: str = "", trial: int = 1) -> None:
+        self.robot.reset(x, y, yaw, episode, trial)
 
     def step(self, command: Command | None) -> None:
         self.robot.step(command)
@@ -120,6 +121,9 @@ class _StepLog:
 
     def sense(self) -> Capture:
         return self.robot.sense()
+
+    def truth(self) -> Truth:
+        return self.robot.truth()
 
 
 class _Watch:

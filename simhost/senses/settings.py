@@ -37,6 +37,13 @@ class SenseSettings:
         """ValueError when a setting does not apply to `motor`'s robot (it would be ignored)."""
         self.actuation.check_motor(motor)
 
+    def changes(self) -> dict[str, dict[str, Any]]:
+        """The settings that differ from `ideal`, {section: {setting: value}} (JSON-ready; {} when
+        ideal): what a trial line and run.json record, and what `senses_from_dict` reads back."""
+        ideal = SenseSettings().to_dict()
+        return {section: changed for section, values in self.to_dict().items()
+                if (changed := {k: v for k, v in values.items() if ideal[section][k] != v})}
+
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """Plain data (JSON-ready) that `senses_from_dict` turns back into these settings."""
         return dataclasses.asdict(self)

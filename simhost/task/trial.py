@@ -9,6 +9,10 @@ Lockstep: frame n is published, the world steps only after command n (docs/proto
 Real time: the world steps at `rate_hz` of wall-clock time under the body-side gate a robot's link
 uses too (`protocol.realtime_gate`: freshness by capture time, the deadman stop, stale commands,
 mid-period application, the end rule), so the simulator is only a different body.
+
+The controller gets what the body measures (`Body.sense`, the senses of `simhost.senses`); the
+trial judges from what the world is (`Body.truth`): success, the stop, SPL, path length and
+collisions are the experimenter's score, as in the paper, not the robot's own reading.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from protocol.capture import Capture, frame_of
 from protocol.messages import CONTROL_HZ, SUCCESS_RADIUS, Ack, Command, EpisodeStart, Frame, Outcome, TrialEnd, TrialStart
 from protocol.realtime_gate import Clock, EndRule, GateSettings, run_gated
 from protocol.robot_link import LinkError
+from simhost.senses.robot_senses import Truth
 from simhost.task.metrics import SuccessRule
 from simhost.task import metrics
 from simhost.task.tasks import MAX_FRAMES
@@ -34,12 +39,17 @@ class Body(Protocol):
 
     motor: str  # a registered motor kind (`protocol.motors`)
 
-    def reset(self, x: float, y: float, yaw: float) -> None: ...
+    def reset(self, x: float, y: float, yaw: float, episode: str = "", trial: int = 1) -> None:
+        """The robot at the start of `episode`'s trial `trial` (the senses' streams are the trial's)."""
 
     def step(self, command: Command | None) -> None:
         """Advance one control period under `command` (None: stop, deadman)."""
 
-    def sense(self) -> Capture: ...
+    def sense(self) -> Capture:
+        """What the robot measures now: the frame's content."""
+
+    def truth(self) -> Truth:
+        """The world as it is now (the true pose, the true contact of the last step): the score's."""
 
 
 class _Presence(Protocol):
@@ -92,8 +102,9 @@ class TrialRecord:
     outcome: Outcome = "timeout"
     reason: str = ""
     frames: int = 0
-    path: list[tuple[float, float]] = field(default_factory=list)  # [m] robot centre per frame
-    headings: list[float] = field(default_factory=list)
+    path: list[tuple[float, float]] = field(default_factory=list)  # [m] robot centre per frame (the truth)
+    headings: list[float] = field(default_factory=list)  # [rad] the true heading per frame
+    odometry: list[tuple[float, float, float]] = field(default_factory=list)  # [m, m, rad] the pose the robot reported per frame
     stamps: list[float] = field(default_factory=list)  # [s] monotonic time of each pose in `path`
     collision_points: list[tuple[float, float]] = field(default_factory=list)
     commands: list[tuple[int, str, float, float]] = field(default_factory=list)  # seq, action, linear, angular
@@ -139,8 +150,9 @@ class Trial:
     `reset()` puts the robot at the start and returns the first frame; `step(command)` drives one
     period under `command` (None: stopped, the deadman) and returns the next frame, or None once
     the trial has ended; `record` says how it went (`TrialRecord`: outcome and reason, path,
-    headings, collisions, commands, SPL) and `sample` is what the body sensed last (the next
-    frame's content, or the final state). A driver paces it (`run_trial`, the Gymnasium env).
+    headings, collisions, commands, SPL, all from the truth, and the odometry the robot reported),
+    `sample` is what the body sensed last (the next frame's content, or the final state) and
+    `truth` what the world was then. A driver paces it (`run_trial`, the Gymnasium env).
 
     The judge (metrics.py's table): the trial ends as a success when the centre comes within the
     end rule's radius ("centre_within", "end_within"), at a `stop` under "stop_within" (a success
@@ -161,6 +173,7 @@ class Trial:
         self.done = False
         self._should_stop, self._clock = should_stop, clock
         self._sample: Capture | None = None
+        self._truth: Truth | None = None
 
     @property
     def sample(self) -> Capture:
@@ -168,8 +181,14 @@ class Trial:
             raise RuntimeError("sample: reset() the trial first")
         return self._sample
 
+    @property
+    def truth(self) -> Truth:
+        if self._truth is None:
+            raise RuntimeError("truth: reset() the trial first")
+        return self._truth
+
     def reset(self) -> Frame | None:
-        self.body.reset(*self.spec.start)
+        self.body.reset(*self.spec.start, episode=self.spec.episode_id, trial=self.spec.trial)
         self._sense()
         return self._judge()
 
@@ -186,9 +205,9 @@ class Trial:
             return self._end("aborted", "stopped by the caller")
         self.body.step(command)
         record.frames += 1
-        sample = self._sense()
-        if sample.collision.hit:
-            record.collision_points.append((sample.x, sample.y))
+        truth = self._sense()
+        if truth.collision.hit:
+            record.collision_points.append((truth.x, truth.y))
         return self._judge()
 
     def abort(self, reason: str, link_error: bool = False) -> None:
@@ -196,16 +215,18 @@ class Trial:
         self._end("aborted", reason)
         self.record.link_error = link_error
 
-    def _sense(self) -> Capture:
+    def _sense(self) -> Truth:
         sample = self._sample = self.body.sense()
+        truth = self._truth = self.body.truth()
         self.record.stamps.append(self._clock())
-        self.record.path.append((sample.x, sample.y))
-        self.record.headings.append(sample.heading)
-        return sample
+        self.record.path.append((truth.x, truth.y))
+        self.record.headings.append(truth.heading)
+        self.record.odometry.append((sample.x, sample.y, sample.heading))
+        return truth
 
     def _judge(self) -> Frame | None:
         sample, n = self.sample, self.record.frames
-        if self.rule.ends_at(sample):
+        if self.rule.ends_at(self.truth):
             return self._end("success", "centre within the success radius")
         if n >= self.spec.max_frames:
             return self._out_of_frames()
@@ -226,7 +247,7 @@ class Trial:
         return self._end("timeout", f"{self.spec.max_frames} frames without success")
 
     def _distance(self) -> float:
-        return math.hypot(self.sample.x - self.spec.goal[0], self.sample.y - self.spec.goal[1])
+        return math.hypot(self.truth.x - self.spec.goal[0], self.truth.y - self.spec.goal[1])
 
     def _end(self, outcome: Outcome, reason: str) -> None:
         self.record.outcome, self.record.reason, self.done = outcome, reason, True
@@ -277,9 +298,13 @@ def run_trial(link: Link, body: Body, spec: TrialSpec, first_seq: int = 0,
 
 def _realtime(link: Link, trial: Trial, first_seq: int, clock: Clock) -> None:
     """The gate captures what the trial sensed last, publishes it and steps the trial under the
-    command it chose; the trial judges each step (the gate ends the loop by the same rule)."""
+    command it chose; the trial judges each step from the truth, and the gate ends the loop when
+    the trial has ended (a robot's gate judges by its own measurement instead: there it is all
+    there is) or on a stop the rule ends at."""
     spec, record = trial.spec, trial.record
-    result = run_gated(link, lambda: trial.sample, trial.step, spec.max_frames, rule=trial.rule, first_seq=first_seq,
+    rule = EndRule(on_stop=trial.rule.on_stop)
+    result = run_gated(link, lambda: trial.sample, trial.step, spec.max_frames, rule=rule, first_seq=first_seq,
+                       should_stop=lambda: trial.done,
                        clock=clock, settings=GateSettings(rate_hz=spec.rate_hz, deadman_s=spec.deadman_s,
                                                           apply_phase=spec.apply_phase))
     record.deadman_stops, record.deadman_at = result.deadman_stops, result.deadman_at

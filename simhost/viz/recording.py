@@ -3,6 +3,10 @@
 protobuf-encoded with Foxglove's own schemas (and JSON with a JSON schema for `/<robot_id>/mb`), so
 Foxglove and Lichtblick decode every channel they show.
 
+A simulated run adds what no robot can send: `/<robot_id>/true_path` (`foxglove.PosesInFrame`,
+frame `world`), each trial's true poses, written at its end (`TruePaths`), beside `/<robot_id>/path`,
+the poses the robot reported (its odometry, docs/senses.md).
+
     with McapRecorder(path, robot_id, extra_channels=channel_specs(robot_id)) as recorder, \\
          TapWorker(RunStream(robot_id, [FoxgloveView(McapSink(recorder), robot_id, scene)])) as worker:
         link.taps += [recorder.tap, worker.tap]
@@ -11,10 +15,18 @@ Foxglove and Lichtblick decode every channel they show.
 from __future__ import annotations
 
 import json
+import time
 from typing import Any
 
+from foxglove.messages import PosesInFrame
+
+from protocol.liveview.channels import pose, topics
+from protocol.liveview.markers import WORLD, timestamp
 from protocol.recording import ChannelSpec, McapRecorder
-from protocol.liveview.channels import topics
+
+
+def true_path_topic(robot_id: str) -> str:
+    return f"/{robot_id}/true_path"
 
 
 def channel_specs(robot_id: str) -> dict[str, ChannelSpec]:
@@ -26,7 +38,23 @@ def channel_specs(robot_id: str) -> dict[str, ChannelSpec]:
         else:
             schema = kind.get_schema()
             specs[topic] = ChannelSpec("protobuf", schema.name, schema.encoding, bytes(schema.data))
+    schema = PosesInFrame.get_schema()
+    specs[true_path_topic(robot_id)] = ChannelSpec("protobuf", schema.name, schema.encoding, bytes(schema.data))
     return specs
+
+
+class TruePaths:
+    """`on_trial` of a recorded simulated run: writes the trial's true poses (`TrialRecord.path`,
+    `headings`) to `/<robot_id>/true_path`, stamped at the trial's last pose (wall clock)."""
+
+    def __init__(self, recorder: McapRecorder, robot_id: str) -> None:
+        self.recorder, self.topic = recorder, true_path_topic(robot_id)
+
+    def __call__(self, record: Any) -> None:
+        ns = time.time_ns() - int((time.monotonic() - (record.stamps[-1] if record.stamps else time.monotonic())) * 1e9)
+        message = PosesInFrame(timestamp=timestamp(ns), frame_id=WORLD,
+                               poses=[pose(x, y, h) for (x, y), h in zip(record.path, record.headings)])
+        self.recorder.put(self.topic, message.encode(), ns)
 
 
 class McapSink:

@@ -52,6 +52,14 @@ class Attached:
 
     recorder: object | None = None  # protocol.recording.McapRecorder
     video: object | None = None  # simhost.viz.video.VideoView
+    robot_id: str = ""
+
+    def on_trial(self, record: object) -> None:
+        """After each trial: a recording gets the trial's true path (`simhost.viz.recording.TruePaths`)."""
+        if self.recorder is not None:
+            from simhost.viz.recording import TruePaths
+
+            TruePaths(self.recorder, self.robot_id)(record)  # type: ignore[arg-type]
 
     def describe(self) -> list[str]:
         lines = []
@@ -68,7 +76,7 @@ def attach(stack: ExitStack, link, *, robot_id: str, scene: Scene, record: Path 
            video_dir: Path | None, robot_height: float = 1.5) -> Attached:
     """Enter a recorder and / or a video writer into `stack` (before the episode runs; they close
     before the link, which must have been entered earlier) and tap `link` for them."""
-    attached = Attached()
+    attached = Attached(robot_id=robot_id)
     if record is None and video_dir is None:
         return attached
     from protocol.liveview.stream import RunStream, TapWorker

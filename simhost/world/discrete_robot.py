@@ -2,6 +2,8 @@
 camera at 1.5 m; actions forward 0.25 m, left +10°, right −10°, stop, all instantaneous. A blocked move
 slides along the obstacle. Collision = actual displacement falls short of the intended one by more
 than 1 cm, direction γ_c = direction of (actual − intended), which points away from the obstacle.
+`execute` runs an action through an actuation model instead (`simhost.senses.actuation`: the
+executed step is noisy, and with sliding off the robot stops at the contact, γ_c its normal).
 
 Usage::
 
@@ -20,6 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pybullet as p
 
+from simhost.senses.actuation import DiscreteActuation
 from simhost.world.engine import World
 from simhost.world.robot_state import Action, Collision, MotorCommand, RobotState, wrap_heading
 
@@ -39,6 +42,12 @@ class DiscreteSettings:
     sub_step: float = 0.05  # [m] a move is resolved in pieces no longer than this (no tunnelling)
     depenetration_iterations: int = 6  # push-outs per piece before giving the piece up
     skin: float = 1e-4  # [m] extra push-out so the cylinder ends just clear of the surface
+
+
+    @property
+    def wheelbase(self) -> float:
+        """[m] the wheel separation odometry assumes: a differential drive across the footprint."""
+        return 2.0 * self.radius
 
 
 DISCRETE_CHASSIS = ("cylinder",)  # `discrete_chassis`: Habitat's cylinder agent
@@ -112,6 +121,34 @@ class DiscreteRobot:
         collision = self._collision(intended, actual)
         return self._state(collision, intended, actual, MotorCommand(action=action))
 
+    def execute(self, action: Action, actuation: DiscreteActuation, sliding: bool) -> RobotState:
+        """Execute `action` as `actuation` says the motors do it: the executed step (translation in
+        the robot's frame, then the turn), sliding along what blocks it or, with `sliding` off,
+        stopping at the contact (a robot whose bump sensor stops it; the collision's direction is
+        then the contact's normal, pointing away from the obstacle)."""
+        s = self.settings
+        forward = s.forward_step if action == "forward" else 0.0
+        turn = {"left": s.turn_step, "right": -s.turn_step}.get(action, 0.0)
+        step = actuation.step(forward, turn)
+        c, n = math.cos(self._yaw), math.sin(self._yaw)
+        intended = (step.forward * c - step.left * n, step.forward * n + step.left * c)
+        normal: tuple[float, float] | None = None
+        if intended != (0.0, 0.0):
+            if sliding:
+                nx, ny = self._slide(self._x, self._y, intended)
+            else:
+                nx, ny, normal = self._stop_at_contact(self._x, self._y, intended)
+        else:
+            nx, ny = self._x, self._y
+        actual = (nx - self._x, ny - self._y)
+        self._x, self._y = nx, ny
+        self._yaw = wrap_heading(self._yaw + step.turn)
+        self._action = "stop"
+        collision = self._collision(intended, actual)
+        if collision.hit and normal is not None:
+            collision = Collision(hit=True, direction=math.atan2(normal[1], normal[0]), force=0.0)
+        return self._state(collision, intended, actual, MotorCommand(action=action))
+
     def pose(self) -> tuple[float, float, float]:
         """(x [m], y [m], heading [rad])."""
         return (self._x, self._y, self._yaw)
@@ -177,6 +214,36 @@ class DiscreteRobot:
                 break  # wedged: keep the last clear position and stop this move
         self._place(x, y)
         return x, y
+
+    def _stop_at_contact(self, x: float, y: float, move: tuple[float, float]
+                         ) -> tuple[float, float, tuple[float, float] | None]:
+        """Where the robot stops trying `move` [m] from (x, y) without sliding: just short of the
+        first contact along the move (bisected to 1 mm), and that contact's normal (None: clear)."""
+        s = self.settings
+        length = math.hypot(*move)
+        n = max(1, math.ceil(length / s.sub_step - 1e-9))
+        dx, dy = move[0] / n, move[1] / n
+        normal: tuple[float, float] | None = None
+        for _ in range(n):
+            self._place(x + dx, y + dy)
+            contact = self._deepest_contact()
+            if contact is None:
+                x, y = x + dx, y + dy
+                continue
+            normal = (contact[1], contact[2])
+            low, high = 0.0, 1.0  # the clear and the blocked fraction of this piece
+            while (high - low) * length / n > 1e-3:
+                mid = (low + high) / 2
+                self._place(x + mid * dx, y + mid * dy)
+                hit = self._deepest_contact()
+                if hit is None:
+                    low = mid
+                else:
+                    high, normal = mid, (hit[1], hit[2])
+            x, y = x + low * dx, y + low * dy
+            break
+        self._place(x, y)
+        return x, y, normal
 
     def _collision(self, intended: tuple[float, float], actual: tuple[float, float]) -> Collision:
         ex, ey = actual[0] - intended[0], actual[1] - intended[1]

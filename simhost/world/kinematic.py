@@ -1,6 +1,8 @@
 """A kinematic robot in a 2D world of rectangles, with a ray-cast camera: a body with no physics
 engine, for fast tests of the controller over the protocol and as a small example of what a
-body must do. Both motor kinds (discrete actions, normalised velocities) and sliding collisions.
+body must do. Both motor kinds (discrete actions, normalised velocities) and sliding collisions,
+and the senses of `simhost.senses` (what the robot measures apart from what the world is) as the
+pybullet bodies have them.
 """
 
 from __future__ import annotations
@@ -13,6 +15,9 @@ import numpy as np
 from protocol.capture import Capture
 from protocol.messages import CONTROL_HZ, Collision, Command
 from protocol.motors import DEFAULT_MOTOR, DISCRETE_MODE, motor_kind
+from simhost.senses.actuation import CommandDelay, DiscreteActuation
+from simhost.senses.robot_senses import RobotSenses, Truth
+from simhost.senses.settings import SenseSettings
 from simhost.world.camera import CameraSettings
 
 Rect = tuple[float, float, float, float]  # [m] (x_min, y_min, x_max, y_max)
@@ -31,9 +36,12 @@ class KinematicSettings:
     camera_height: float = 0.5  # [m]
     wall_height: float = 2.0  # [m]
     collision_shortfall: float = 0.01  # [m] actual short of intended by more than this = collision
+    senses: SenseSettings = field(default_factory=SenseSettings)  # ideal: the body reports the truth
+    seed: int = 0  # the senses' run seed
 
     def __post_init__(self) -> None:
         motor_kind(self.motor)  # ValueError for a kind this process does not know
+        self.senses.check_motor(self.motor)
 
 
 def room_with_obstacle(size: float = 6.0, obstacle: Rect | None = (2.6, 1.6, 3.0, 4.4)) -> tuple[Rect, ...]:
@@ -63,9 +71,17 @@ class KinematicRobot:
         self._ray_offsets = np.radians(c.fov_deg) * (0.5 - (np.arange(c.width) + 0.5) / c.width)
         self._rows = (np.arange(c.height) + 0.5 - c.height / 2) / (c.height / 2)  # +1 = bottom
 
-    def reset(self, x: float, y: float, yaw: float) -> None:
+        self._senses = RobotSenses(settings.senses, 2.0 * settings.radius, 1.0 / settings.control_hz, settings.seed)
+        self._executed = DiscreteActuation(settings.senses.actuation)
+        self._delay = CommandDelay(settings.senses.actuation)
+        self._capture: Capture | None = None
+
+    def reset(self, x: float, y: float, yaw: float, episode: str = "", trial: int = 1) -> None:
         self.x, self.y, self.yaw = float(x), float(y), float(yaw)
         self.collision = Collision(hit=False)
+        self._executed.reset(self.settings.seed, episode, trial)
+        self._delay.reset()
+        self._capture = self._senses.reset(self.truth(), self.render(), episode, trial)
 
     # --- motion ----------------------------------------------------------------------------------
 
@@ -75,35 +91,56 @@ class KinematicRobot:
         cy = np.clip(y, self.rects[:, 1], self.rects[:, 3])
         return bool(np.all((cx - x) ** 2 + (cy - y) ** 2 > r * r))
 
-    def _move(self, dx: float, dy: float) -> None:
-        """Move by (dx, dy), sliding along what blocks it; a collision when short of intended."""
+    def _move(self, dx: float, dy: float, sliding: bool = True) -> None:
+        """Move by (dx, dy), sliding along what blocks it (or, `sliding` off, stopping before it);
+        a collision when short of intended, its direction the shortfall's (sliding off: the
+        normal of what stopped it)."""
         intended = (self.x + dx, self.y + dy)
         x, y = self.x, self.y
         for _ in range(8):  # sub-steps so thin walls are not tunnelled through
-            for cand in ((x + dx / 8, y + dy / 8), (x + dx / 8, y), (x, y + dy / 8)):
+            for cand in ((x + dx / 8, y + dy / 8), (x + dx / 8, y), (x, y + dy / 8))[:3 if sliding else 1]:
                 if self._free(*cand):
                     x, y = cand
                     break
         shortfall = (x - intended[0], y - intended[1])
         if math.hypot(*shortfall) > self.settings.collision_shortfall:
-            self.collision = Collision(hit=True, direction=math.atan2(shortfall[1], shortfall[0]))
+            direction = math.atan2(shortfall[1], shortfall[0]) if sliding else self._normal(x + dx / 8, y + dy / 8)
+            self.collision = Collision(hit=True, direction=direction)
         self.x, self.y = x, y
 
+    def _normal(self, x: float, y: float) -> float:
+        """[rad] the direction from the nearest obstacle's surface to (x, y), a blocked position."""
+        cx = np.clip(x, self.rects[:, 0], self.rects[:, 2])
+        cy = np.clip(y, self.rects[:, 1], self.rects[:, 3])
+        i = int(np.argmin((cx - x) ** 2 + (cy - y) ** 2))
+        return math.atan2(y - cy[i], x - cx[i])
+
     def step(self, command: Command | None) -> None:
+        self._act(command)
+        self._capture = self._senses.step(self.truth(), self.render())
+
+    def _act(self, command: Command | None) -> None:
         s = self.settings
+        actuation = s.senses.actuation
         self.collision = Collision(hit=False)
-        if command is None or command.action == "stop":
-            return
         if self._discrete:
-            if command.action == "forward":
-                self._move(s.forward_step * math.cos(self.yaw), s.forward_step * math.sin(self.yaw))
-            elif command.action in ("left", "right"):
-                sign = 1.0 if command.action == "left" else -1.0
-                self.yaw = math.remainder(self.yaw + sign * math.radians(s.turn_step_deg), math.tau)
+            action = "stop" if command is None else command.action
+            forward = s.forward_step if action == "forward" else 0.0
+            turn = {"left": 1.0, "right": -1.0}.get(action or "", 0.0) * math.radians(s.turn_step_deg)
+            step = self._executed.step(forward, turn)  # exact with `ideal` actuation
+            if step.forward or step.left:
+                c, n = math.cos(self.yaw), math.sin(self.yaw)
+                self._move(step.forward * c - step.left * n, step.forward * n + step.left * c, actuation.sliding)
+            if step.turn:
+                self.yaw = math.remainder(self.yaw + step.turn, math.tau)
             return
+        stopped = command is None or command.action == "stop"
+        linear, angular = self._delay.apply(*((0.0, 0.0) if stopped else (command.linear, command.angular)))
+        if stopped and linear == 0.0 and angular == 0.0:
+            return  # the motors stand
         dt = 1.0 / s.control_hz
-        self.yaw = math.remainder(self.yaw + command.angular * s.max_angular * dt, math.tau)
-        distance = command.linear * s.max_linear * dt
+        self.yaw = math.remainder(self.yaw + angular * s.max_angular * dt, math.tau)
+        distance = linear * s.max_linear * dt
         self._move(distance * math.cos(self.yaw), distance * math.sin(self.yaw))
 
     # --- camera ----------------------------------------------------------------------------------
@@ -143,4 +180,11 @@ class KinematicRobot:
         return np.clip(image, 0, 255).astype(np.uint8)
 
     def sense(self) -> Capture:
-        return Capture(image=self.render(), x=self.x, y=self.y, heading=self.yaw, collision=self.collision)
+        """What the robot measures now (the frame's content)."""
+        if self._capture is None:
+            raise RuntimeError("sense: reset() the robot first")
+        return self._capture
+
+    def truth(self) -> Truth:
+        """The world as it is now: the true pose and the true contact of the last step."""
+        return Truth(self.x, self.y, self.yaw, self.collision)

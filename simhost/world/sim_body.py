@@ -3,7 +3,9 @@ motor commands, and camera + odometry + collision to what a frame carries.
 
 Its settings are carried whole from the command line to the physics: the motor kind, the robot's
 own settings (`simhost.world.motors.SimMotor.settings`: footprint, motion, collision sensing, motor
-noise), the camera and the world (physics and control rates, renderer).
+noise), the camera, the world (physics and control rates, renderer) and the senses
+(`simhost.senses`: what the robot measures, apart from what the world is). `sense()` is the
+measurement, the frame's content; `truth()` is the world as it is, which the trial scores.
 """
 
 from __future__ import annotations
@@ -17,6 +19,9 @@ import numpy as np
 from protocol.capture import Capture
 from protocol.messages import Collision, Command
 from protocol.motors import DEFAULT_MOTOR, DISCRETE_MODE
+from simhost.senses.actuation import CommandDelay, DiscreteActuation
+from simhost.senses.robot_senses import RobotSenses, Truth
+from simhost.senses.settings import SenseSettings, senses_from_dict
 from simhost.world.motors import sim_motor
 from simhost.world.camera import CameraSettings
 from simhost.world.robot_state import MotorCommand
@@ -37,16 +42,21 @@ class SimBodySettings:
     robot: Any = None  # the kind's robot settings (`sim_motor(motor).settings`); None: its defaults
     camera: CameraSettings = field(default_factory=CameraSettings)
     world: WorldSettings = field(default_factory=WorldSettings)
-    seed: int = 0  # the robot's random stream at the first reset (reset k: seed + k − 1): motor noise
+    senses: SenseSettings = field(default_factory=SenseSettings)  # ideal: the body reports the truth
+    seed: int = 0  # the robot's random stream at the first reset (reset k: seed + k − 1): motor noise; the senses' run seed
 
     def __post_init__(self) -> None:
         record = sim_motor(self.motor)  # ValueError for an unknown kind
         if self.robot is not None and not isinstance(self.robot, record.settings):
             raise ValueError(f"robot: expected {record.settings.__name__} for the {self.motor} robot,"
                              f" got {type(self.robot).__name__}")
+        for name, kind in (("camera", CameraSettings), ("world", WorldSettings), ("senses", SenseSettings)):
+            if not isinstance(getattr(self, name), kind):
+                raise ValueError(f"{name}: expected {kind.__name__}, got {type(getattr(self, name)).__name__}")
         check_rates(self.world.physics_hz, self.world.control_hz)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed: expected a whole number ≥ 0, got {self.seed!r}")
+        self.senses.check_motor(self.motor)
 
     def robot_settings(self) -> Any:
         """The robot's settings: the ones given, else the kind's defaults."""
@@ -55,14 +65,16 @@ class SimBodySettings:
     def to_dict(self) -> dict:
         """Plain data (JSON-ready) that `from_dict` turns back into these settings."""
         return {"motor": self.motor, "robot": None if self.robot is None else dataclasses.asdict(self.robot),
-                "camera": dataclasses.asdict(self.camera), "world": _world_dict(self.world), "seed": self.seed}
+                "camera": dataclasses.asdict(self.camera), "world": _world_dict(self.world),
+                "senses": self.senses.to_dict(), "seed": self.seed}
 
     @classmethod
     def from_dict(cls, d: dict) -> SimBodySettings:
         record = sim_motor(d["motor"])
         robot = None if d["robot"] is None else record.settings(**d["robot"])
+        senses = senses_from_dict(d["senses"]) if "senses" in d else SenseSettings()  # none: made before senses
         return cls(motor=d["motor"], robot=robot, camera=CameraSettings(**d["camera"]),
-                   world=_world_from(d["world"]), seed=d["seed"])
+                   world=_world_from(d["world"]), senses=senses, seed=d["seed"])
 
 
 def _world_dict(world: WorldSettings) -> dict:
@@ -86,39 +98,62 @@ class SimBody:
         record = sim_motor(settings.motor)
         self._discrete = record.mode == DISCRETE_MODE
         self.world = World(scene, settings.world, render_cache)
-        self.robot = record.robot(self.world, settings.robot_settings(), settings.seed)
+        robot = settings.robot_settings()
+        self.robot = record.robot(self.world, robot, settings.seed)
         self._initial = self.world.save_state()
-        self._collision = Collision(hit=False)
+        self._truth = Truth(0.0, 0.0, 0.0)
+        self._capture: Capture | None = None
         self._resets = 0
+        actuation = settings.senses.actuation
+        self._senses = RobotSenses(settings.senses, robot.wheelbase, 1.0 / self.control_hz, settings.seed)
+        self._executed = DiscreteActuation(actuation)  # the discrete robot's executed steps
+        self._exact_steps = actuation.locobot_multiplier == 0.0 and actuation.sliding
+        self._delay = CommandDelay(actuation)  # the velocity robot's late commands
 
     @property
     def control_hz(self) -> float:
         """[Hz] the body's steps a second (the world's control rate)."""
         return self.world.settings.control_hz
 
-    def reset(self, x: float, y: float, yaw: float) -> None:
+    def reset(self, x: float, y: float, yaw: float, episode: str = "", trial: int = 1) -> None:
+        """The robot at (x, y, yaw), the world as at the start, the senses reset for `episode`'s
+        trial `trial` (their random streams: `simhost.senses.streams`)."""
         self.world.restore_state(self._initial)
         # Fresh noise draws each trial (noise is what makes trials differ), reproducible per run.
         self.robot.reset(x, y, yaw, seed=self.settings.seed + self._resets)
-        self._collision = Collision(hit=False)
         self._resets += 1
+        self._executed.reset(self.settings.seed, episode, trial)
+        self._delay.reset()
+        self._truth = Truth(*self.robot.pose())
+        self._capture = self._senses.reset(self._truth, self._render(), episode, trial)
 
     def step(self, command: Command | None) -> None:
-        if command is None or command.action == "stop":
-            motor = MotorCommand(action="stop") if self._discrete else MotorCommand()
-        elif self._discrete:
-            motor = MotorCommand(action=command.action)
+        stopped = command is None or command.action == "stop"
+        if self._discrete:
+            motor = MotorCommand(action="stop" if stopped else command.action)  # type: ignore[union-attr]
+        else:  # a stop is a zero command, and time passes in the delay's queue too
+            motor = MotorCommand(*self._delay.apply(*((0.0, 0.0) if stopped else (command.linear, command.angular))))  # type: ignore[union-attr]
+        if self._discrete and not self._exact_steps:
+            c = self.robot.execute(motor.action or "stop", self._executed, self.settings.senses.actuation.sliding).collision
         else:
-            motor = MotorCommand(linear=command.linear, angular=command.angular)
-        self.robot.apply(motor)
-        c = self.robot.step().collision
-        self._collision = Collision(hit=c.hit, direction=c.direction, force=c.force)
+            self.robot.apply(motor)
+            c = self.robot.step().collision
+        self._truth = Truth(*self.robot.pose(), collision=Collision(hit=c.hit, direction=c.direction, force=c.force))
+        self._capture = self._senses.step(self._truth, self._render())
 
     def sense(self) -> Capture:
-        x, y, heading = self.robot.pose()
+        """What the robot measures now: the frame's content (module doc)."""
+        if self._capture is None:
+            raise RuntimeError("sense: reset() the body first")
+        return self._capture
+
+    def truth(self) -> Truth:
+        """The world as it is now: the true pose and the true contact of the last step."""
+        return self._truth
+
+    def _render(self) -> np.ndarray:
         camera = self.settings.camera
-        image = self.robot.render(camera.width, camera.height, camera.fov_deg) if camera.enabled else _BLIND
-        return Capture(image=image, x=x, y=y, heading=heading, collision=self._collision)
+        return self.robot.render(camera.width, camera.height, camera.fov_deg) if camera.enabled else _BLIND
 
     def close(self) -> None:
         self.world.close()

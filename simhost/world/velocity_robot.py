@@ -118,6 +118,11 @@ class VelocitySettings:
     sigma_omega: float = 0.0  # [-] σ_ω of the lognormal angular-command noise
     bias_omega: float = 0.0  # [-] b_ω added to the angular command before the noise, our sign (the authors' b_ω = −this)
 
+    @property
+    def wheelbase(self) -> float:
+        """[m] the wheel track (what odometry's wheel errors act through)."""
+        return 2.0 * self.axle_half
+
     def __post_init__(self) -> None:
         if self.drive not in DRIVES:
             raise ValueError(f"VelocitySettings.drive: expected one of {DRIVES}, got {self.drive!r}")

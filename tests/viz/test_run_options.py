@@ -4,6 +4,7 @@ trial, and a live view that subscribed."""
 
 from __future__ import annotations
 
+import json
 import socket
 import subprocess
 import sys
@@ -21,7 +22,7 @@ def test_simhost_run_records_films_and_serves(tmp_path: Path) -> None:
     out = tmp_path / "run"
     done = subprocess.run([sys.executable, "-m", "simhost", "run", "--motor", "velocity", "--trials", "2",
                            "--frames", "30", "--record", str(out / "run.mcap"), "--video", "--live",
-                           "--live-port", str(port), "--hold", "0", "--out", str(out)],
+                           "--live-port", str(port), "--hold", "0", "--out", str(out), "--senses", "typical"],
                           cwd=ROOT, capture_output=True, text=True, timeout=240)
     assert done.returncode == 0, done.stderr[-3000:]
     assert f"live view on ws://127.0.0.1:{port}" in done.stdout
@@ -31,6 +32,10 @@ def test_simhost_run_records_films_and_serves(tmp_path: Path) -> None:
     encodings = {c.topic: c.message_encoding for c in summary.channels.values()}
     assert encodings["mbcx/robot0/frame"] == "msgpack" and encodings["/robot0/camera"] == "protobuf"
     assert summary.statistics.channel_message_counts  # messages were written
+    by_topic = {c.topic: summary.statistics.channel_message_counts.get(i, 0) for i, c in summary.channels.items()}
+    assert by_topic["/robot0/true_path"] == 2  # the truth beside the odometry, once a trial
+    body = json.loads((out / "results.json").read_text())["body"]
+    assert body["senses"]["odometry"]["pose"] == "dead_reckoning" and body["senses"]["bumpers"]["layout"] == "create3"
     videos = sorted((out / "video").glob("trial_*.mp4"))
     assert [v.name for v in videos] == ["trial_01.mp4", "trial_02.mp4"]
     assert "video " in done.stdout and "recorded " in done.stdout

@@ -197,3 +197,23 @@ def test_the_old_keyword_still_makes_the_env_and_says_it_is_deprecated() -> None
         env = PointNavEnv(robot="velocity", max_frames=2)
     assert env.motor == "velocity" and env.action_space.shape == (2,)
     env.close()
+
+
+def test_with_typical_senses_the_observation_is_measured_and_info_keeps_the_truth() -> None:
+    from simhost.senses.settings import named_senses
+
+    env = PointNavEnv(motor="discrete", max_frames=40, body=small_body("discrete", senses=named_senses("typical", "discrete")))
+    try:
+        obs, info = env.reset(options={"index": 0})
+        assert info["pose"] == pytest.approx(info["true_pose"])  # the odometry starts at the true start
+        for n in range(30):
+            obs, reward, terminated, truncated, info = env.step((1, 1, 2)[n % 3])
+            if terminated or truncated:
+                break
+        (x, y, heading), (gx, gy) = info["pose"], info["goal"]
+        assert obs["pointgoal_with_gps_compass"][0] == pytest.approx(math.hypot(gx - x, gy - y), rel=1e-5)  # measured
+        tx, ty, _ = info["true_pose"]
+        assert info["distance_to_goal"] == pytest.approx(math.hypot(gx - tx, gy - ty))  # the score's
+        assert math.hypot(x - tx, y - ty) > 1e-3  # the noisy steps and the odometry parted
+    finally:
+        env.close()

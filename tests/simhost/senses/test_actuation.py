@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from simhost.senses.actuation import ActuationSettings, DiscreteActuation, VelocityActuation
+from simhost.senses.actuation import ActuationSettings, CommandDelay, DiscreteActuation
 from simhost.senses.locobot_noise import LOCOBOT_PROPORTIONAL, noisy_step, truncated_normal
 
 FORWARD, TURN = 0.25, math.radians(10.0)  # the discrete robot's steps
@@ -92,24 +92,17 @@ def test_discrete_actuation_draws_the_same_steps_in_the_same_trial() -> None:
 @given(st.integers(0, 5), st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)), min_size=1, max_size=30))
 @settings(max_examples=60, deadline=None)
 def test_a_command_is_applied_k_periods_late(k: int, commands) -> None:
-    a = VelocityActuation(ActuationSettings(command_latency=k))
-    a.reset(0, 0, 1)
-    applied = [a.apply(v, w) for v, w in commands]
-    for n, got in enumerate(applied):
-        assert got == (commands[n - k] if n >= k else (0.0, 0.0))  # exact: ideal σ and b change nothing
-
-
-def test_velocity_noise_is_lognormal_with_its_sigma() -> None:
-    a = VelocityActuation(ActuationSettings(sigma_omega=0.1, bias_omega=0.05))
-    a.reset(0, 0, 1)
-    logs = [math.log(a.apply(0.5, 0.3)[1] / 0.35) for _ in range(4000)]
-    assert statistics.fmean(logs) == pytest.approx(0.0, abs=0.01)
-    assert statistics.pstdev(logs) == pytest.approx(0.1, rel=0.05)
+    a = CommandDelay(ActuationSettings(command_latency=k))
+    for _ in range(2):  # a second trial starts empty again
+        a.reset()
+        applied = [a.apply(v, w) for v, w in commands]
+        for n, got in enumerate(applied):
+            assert got == (commands[n - k] if n >= k else (0.0, 0.0))
 
 
 def test_settings_of_the_other_robot_are_refused() -> None:
     ActuationSettings(locobot_multiplier=0.5, sliding=False).check_motor("discrete")
-    ActuationSettings(command_latency=2, sigma_v=0.1).check_motor("velocity")
+    ActuationSettings(command_latency=2).check_motor("velocity")
     with pytest.raises(ValueError, match="actuation.command_latency: applies to the other robot"):
         ActuationSettings(command_latency=1).check_motor("discrete")
     with pytest.raises(ValueError, match="actuation.sliding"):
@@ -118,7 +111,7 @@ def test_settings_of_the_other_robot_are_refused() -> None:
 
 @pytest.mark.parametrize("change,match", [
     ({"locobot_multiplier": -0.1}, "locobot_multiplier"), ({"sliding": 1}, "sliding"),
-    ({"command_latency": -1}, "command_latency"), ({"sigma_v": float("inf")}, "sigma_v"),
+    ({"command_latency": -1}, "command_latency"), ({"locobot_multiplier": float("inf")}, "locobot_multiplier"),
 ])
 def test_bad_settings_are_refused_by_name(change: dict, match: str) -> None:
     with pytest.raises(ValueError, match=f"actuation.{match}"):

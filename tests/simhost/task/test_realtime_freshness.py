@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from protocol.messages import Ack, Collision, Command
+from simhost.senses.robot_senses import Truth
 from protocol.capture import Capture
 from protocol.robot_link import run_realtime_trial
 from simhost.task.trial import TrialSpec, run_trial
@@ -66,7 +67,7 @@ class LoggedBody:
     def __init__(self) -> None:
         self.driven: list[int | None] = []
 
-    def reset(self, x: float, y: float, yaw: float) -> None:
+    def reset(self, x: float, y: float, yaw: float, episode: str = "", trial: int = 1) -> None:
         pass
 
     def step(self, command: Command | None) -> None:
@@ -74,6 +75,9 @@ class LoggedBody:
 
     def sense(self) -> Capture:
         return Capture(np.zeros((8, 8, 3), np.uint8), 0.0, 0.0, 0.0, Collision(hit=False))
+
+    def truth(self) -> Truth:
+        return Truth.of(self.sense())
 
 
 def test_the_simulators_loop_never_applies_a_held_up_command_and_stops_meanwhile() -> None:

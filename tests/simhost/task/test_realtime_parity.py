@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pytest
 
+from simhost.senses.robot_senses import Truth
 from protocol.capture import Capture
 from protocol.messages import Ack, Collision, Command
 from protocol.realtime_gate import Clock
@@ -134,7 +135,7 @@ class ScriptedBody:
             self.x += STEP_S
 
     # the simulator's side: the trial's Body
-    def reset(self, x: float, y: float, yaw: float) -> None:
+    def reset(self, x: float, y: float, yaw: float, episode: str = "", trial: int = 1) -> None:
         self.x = x
 
     def step(self, command: Command | None) -> None:
@@ -142,6 +143,9 @@ class ScriptedBody:
 
     def sense(self) -> Capture:
         return Capture(np.zeros((4, 4), np.uint8), self.x, 0.0, 0.0, Collision(hit=False))
+
+    def truth(self) -> Truth:
+        return Truth.of(self.sense())
 
 
 def spec_of(script: Script) -> TrialSpec:

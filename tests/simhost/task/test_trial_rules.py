@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from simhost.senses.robot_senses import Truth
 from protocol.capture import Capture
 from protocol.messages import Collision, Command, EpisodeStart
 from simhost.world.motors import sim_motor
@@ -25,7 +26,7 @@ class Scripted:
     def __init__(self, distances: list[float]) -> None:
         self.distances, self.n = distances, 0
 
-    def reset(self, x: float, y: float, yaw: float) -> None:
+    def reset(self, x: float, y: float, yaw: float, episode: str = "", trial: int = 1) -> None:
         self.n = 0
 
     def step(self, command) -> None:
@@ -33,6 +34,9 @@ class Scripted:
 
     def sense(self) -> Capture:
         return Capture(np.zeros((1, 1, 3), np.uint8), self.distances[self.n], 0.0, 0.0, Collision(hit=False))
+
+    def truth(self) -> Truth:
+        return Truth.of(self.sense())
 
 
 def trial(distances: list[float], rule: str, stop_radius: float | None, frames: int):
@@ -79,7 +83,7 @@ class Track:
     def __init__(self, points: list[tuple[float, float, bool]]) -> None:
         self.points, self.n = points, 0
 
-    def reset(self, x: float, y: float, yaw: float) -> None:
+    def reset(self, x: float, y: float, yaw: float, episode: str = "", trial: int = 1) -> None:
         self.n = 0
 
     def step(self, command) -> None:
@@ -88,6 +92,9 @@ class Track:
     def sense(self) -> Capture:
         x, y, hit = self.points[self.n]
         return Capture(np.zeros((1, 1, 3), np.uint8), x, y, 0.0, Collision(hit=hit, direction=1.0 if hit else 0.0))
+
+    def truth(self) -> Truth:
+        return Truth.of(self.sense())
 
 
 def stepped(rule: str, points, stops=(), max_frames: int = 500) -> Trial:

@@ -19,6 +19,7 @@ from simhost.world.designed_scenes import designed_scene
 from simhost.world.scene_generator import generate_scene
 from simhost.world.scene_sets import house_scene, house_scene_seeds
 from simhost.world.scene_settings import SceneSettings
+from simhost.world.camera import CameraSettings
 from simhost.world.sim_body import SimBody, SimBodySettings
 
 SETTINGS = SceneSettings()
@@ -94,7 +95,7 @@ def test_the_velocity_robot_pushes_the_heaviest_chair() -> None:
     chair = dataclasses.replace(scene_furnishing._make_movable(np.random.default_rng(0), "chair", 0.0, 0.0, 0.0, 0, SETTINGS),
                                 mass=SETTINGS.chair_mass[1], name="chair")
     scene = dataclasses.replace(designed_scene("empty_room"), obstacles=(chair,))
-    with SimBody(scene, SimBodySettings(motor="velocity", camera=False)) as body:
+    with SimBody(scene, SimBodySettings(motor="velocity", camera=CameraSettings(enabled=False))) as body:
         body.reset(-1.0, 0.0, 0.0)
         for k in range(120):
             body.step(Command(seq=k, mode="velocity", linear=1.0))
@@ -123,7 +124,7 @@ def test_movable_objects_are_back_in_place_every_trial() -> None:
     scene = HOUSES[0]
     names = [o.name for o in scene.obstacles if o.movable]
     target, start = _a_push(scene)
-    with SimBody(scene, SimBodySettings(motor="velocity", camera=False)) as body:
+    with SimBody(scene, SimBodySettings(motor="velocity", camera=CameraSettings(enabled=False))) as body:
         world = body.world
         placed = {n: world.body_pose(n) for n in names}
         body.reset(*start)  # trial 1: drive straight into it
