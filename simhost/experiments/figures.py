@@ -5,7 +5,8 @@
   zeros stay visible);
 - `plot_learning_trials`: Fig. S1, histogram of the trials the full model took;
 - `plot_episode`: Fig. 4-like, one episode's trials over the scene (`report.plot_trials`);
-- `plot_sweep`: Fig. 5-like, SR and SPL heat maps over σ_ω × b_ω, full model and A2.
+- `plot_sweep`: Fig. 5-like, SR and SPL heat maps over σ_ω × b_ω, full model and A2;
+- `plot_sense_sweep`: one robot's SR, SPL and collisions against each sense's error (`sense_sweep`).
 """
 
 from __future__ import annotations
@@ -131,6 +132,37 @@ def plot_sweep(rows: list[dict], path: Path, title: str = "") -> None:
             ax.set_ylabel("noise σ_ω")
             ax.set_title(f"{variant}: {metric}")
             fig.colorbar(image, ax=ax, fraction=0.046)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    _save(fig, path, plt)
+
+
+def plot_sense_sweep(rows: list[dict], path: Path, title: str = "") -> None:
+    """A column per sense axis (rows of `sense_sweep.summarise` with a numeric or named value):
+    SR and SPL of the first and the last trial, and collisions a trial, against the value."""
+    plt = _plt()
+    axes_names = [a for a in dict.fromkeys(r["axis"] for r in rows) if a not in ("ideal", "typical", "alone", "all but")]
+    fig, axes = plt.subplots(3, len(axes_names), figsize=(2.6 * len(axes_names), 7.2), dpi=110, squeeze=False)
+    for col, name in enumerate(axes_names):
+        mine = [r for r in rows if r["axis"] == name]
+        ticks = [str(r["value"]) for r in mine]
+        x = list(range(len(mine)))
+        for row, (metrics, label) in enumerate(((("sr_first", "sr_last"), "SR"), (("spl_first", "spl_last"), "SPL"),
+                                               (("collisions",), "collisions / trial"))):
+            ax = axes[row][col]
+            for metric in metrics:
+                ys = [float("nan") if r[metric] is None else r[metric] for r in mine]
+                ax.plot(x, ys, marker="o", label={"sr_first": "trial 1", "spl_first": "trial 1", "sr_last": "last trial",
+                                                  "spl_last": "last trial", "collisions": "all trials"}[metric])
+            ax.set_xticks(x, ticks, fontsize=7)
+            if row < 2:
+                ax.set_ylim(-0.02, 1.02)
+            if col == 0:
+                ax.set_ylabel(label)
+                ax.legend(fontsize=6)
+            if row == 2:
+                ax.set_xlabel(name, fontsize=8)
     if title:
         fig.suptitle(title)
     fig.tight_layout()
