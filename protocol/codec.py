@@ -15,6 +15,7 @@ from typing import Any, Callable, TypeVar
 
 import msgpack
 
+from protocol.declared_senses import DeclaredSenses, SensesError
 from protocol.errors import ProtocolError
 from protocol.motors import COMMAND_MODES, DISCRETE_MODE, MOTORS
 from protocol.messages import (
@@ -145,6 +146,14 @@ def _nested(cls: type, schema: dict[str, tuple[Check, bool]]) -> Check:
     return check
 
 
+def _declared_senses(name: str, value: Any) -> DeclaredSenses:
+    """A body's declared senses (protocol/declared_senses.py): a map of known entries."""
+    try:
+        return DeclaredSenses.from_map(value)
+    except SensesError as exc:
+        raise ProtocolError(name if exc.field == "<map>" else f"{name}.{exc.field}", exc.problem) from None
+
+
 def _heading() -> Check:
     return _real(-math.pi - PI_TOLERANCE, math.pi + PI_TOLERANCE)
 
@@ -209,6 +218,7 @@ SCHEMAS: dict[type, dict[str, tuple[Check, bool]]] = {
         "motor": (_motor_kind, True),
         "agent": (_settings_map, False),
         "resume": (_boolean, False),
+        "senses": (_optional(_declared_senses), False),  # optional within v1: left out when not declared
     },
     TrialStart: {"episode_id": (EPISODE_ID, True), "trial": (TRIAL, True)},
     TrialEnd: {
@@ -303,6 +313,11 @@ _FIELD_NAMES: Mapping[type, tuple[str, ...]] = types.MappingProxyType(
     {cls: tuple(f.name for f in fields(cls)) for cls in (*MESSAGE_TYPES, Collision, Consolidation)})
 
 
+# Fields added within v1 that a body sends only when it has them, so that what it sends without
+# them is byte for byte what it sent before they existed (recordings, older controllers).
+_LEFT_OUT_WHEN_NONE = frozenset({"senses"})
+
+
 # --- public API ------------------------------------------------------------------------------
 
 
@@ -313,6 +328,10 @@ def to_wire(message: Message) -> dict:
         value = getattr(message, name)
         if isinstance(value, (Collision, Consolidation)):
             value = {inner: getattr(value, inner) for inner in _FIELD_NAMES[type(value)]}
+        elif isinstance(value, DeclaredSenses):
+            value = value.as_map()
+        elif value is None and name in _LEFT_OUT_WHEN_NONE:
+            continue
         elif isinstance(value, tuple):
             value = list(value)
         out[name] = value

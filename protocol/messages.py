@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
+from protocol.declared_senses import DeclaredSenses
 from protocol.motors import CommandMode
 
 PROTOCOL_VERSION = 1
@@ -78,6 +79,9 @@ class EpisodeStart:
     motor: str  # a registered motor kind (protocol/motors.py), e.g. "discrete" | "velocity"
     agent: dict | None = None  # controller settings (variant, parameters); validated by the controller
     resume: bool = False  # keep the memory the controller holds (e.g. reloaded after a restart)
+    # what the body senses (protocol/declared_senses.py); None = not declared (optional on the wire, left
+    # out when None)
+    senses: DeclaredSenses | None = None
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,7 @@ from mcap.writer import CompressionType, Writer
 
 from protocol.helpers.cli_errors import UsageError
 from protocol.codec import COLLISION_SCHEMA, CONSOLIDATION_SCHEMA, SCHEMAS
+from protocol.declared_senses import DeclaredSenses
 from protocol.keys import Keys
 from protocol.messages import (
     PROTOCOL_VERSION,
@@ -51,7 +52,8 @@ from protocol import messages as _messages
 MESSAGE_ENCODING = "msgpack"
 SCHEMA_ENCODING = "jsonschema"
 METADATA_NAME = "mbcx"
-NESTED = {"Collision": COLLISION_SCHEMA, "Consolidation": CONSOLIDATION_SCHEMA}
+NESTED = {"Collision": COLLISION_SCHEMA, "Consolidation": CONSOLIDATION_SCHEMA,
+          "DeclaredSenses": {f.name: (None, False) for f in fields(DeclaredSenses)}}  # every entry optional
 
 
 # --- JSON schemas of the wire messages, derived from protocol.messages --------------------------
@@ -66,7 +68,7 @@ def _json_type(annotation: str) -> dict[str, Any]:
     base = annotation.removesuffix(" | None")
     if base in hints:
         out = dict(hints[base])
-    elif base in ("Collision", "Consolidation"):
+    elif base in NESTED:
         out = _object_schema(getattr(_messages, base), nested=NESTED[base])
     else:  # a Literal alias of protocol.messages
         out = {"type": "string", "enum": list(typing.get_args(getattr(_messages, base)))}

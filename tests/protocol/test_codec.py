@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from protocol.codec import decode, encode, from_wire, to_wire
+from protocol.declared_senses import DeclaredSenses
 from protocol.errors import ProtocolError
 from protocol.messages import (
     Ack,
@@ -43,6 +44,10 @@ EXAMPLES = [
     EpisodeStart(episode_id="ep-1", goal=(3.0, -1.0), success_radius=0.2, max_frames=500, motor="discrete"),
     EpisodeStart(episode_id="ep-2", goal=(0.0, 0.0), success_radius=0.2, max_frames=500, motor="velocity",
                  agent={"variant": "A2", "seed": 3, "alpha": 1.0}, resume=True),
+    EpisodeStart(episode_id="ep-3", goal=(1.0, 2.0), success_radius=0.2, max_frames=900, motor="velocity",
+                 senses=DeclaredSenses(pose="odometry", heading="gyro", bumpers="create3", camera_delay_frames=2)),
+    EpisodeStart(episode_id="ep-4", goal=(1.0, 2.0), success_radius=0.2, max_frames=900, motor="discrete",
+                 senses=DeclaredSenses(pose="truth")),
     TrialStart(episode_id="ep-1", trial=1),
     TrialEnd(episode_id="ep-1", trial=2, outcome="timeout", frames=500, path_length=12.5, collisions=4),
     TrialEnd(episode_id="ep-1", trial=2, outcome="success", frames=90, path_length=5.0, collisions=0,
