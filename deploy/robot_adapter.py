@@ -35,7 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
+from protocol.bumpers import BUMPER_LAYOUTS, bumper_layout, pressed_push, pressed_zones
 from protocol.capture import Capture
+from protocol.declared_senses import DeclaredSenses
 from protocol.helpers.cli_errors import OneLineParser, add_debug_option, add_renamed_option, run_main
 from protocol.messages import CONTROL_HZ, SUCCESS_RADIUS, Collision, Command, EpisodeStart, TrialEnd, TrialStart
 from protocol.motors import VELOCITY_MODE
@@ -57,10 +59,22 @@ class RobotSettings:
     height: int = 64  # [px]
     rate_hz: float = CONTROL_HZ  # [Hz] capture and control rate
     deadman_s: float = 0.2  # [s] stop the motors when no fresh command came for this long
+    bumper_layout: str = "kobuki"  # your bumper's zones (protocol/bumpers.py): "kobuki" (3) | "create3" (5)
+    heading_source: str | None = None  # what turns your odometry's heading: "wheels" | "gyro"; None: not said
+    camera_delay_frames: int | None = None  # frames between capture and the frame that carries it, if measured
 
     def __post_init__(self) -> None:
         if self.wheel_base <= 0 or self.max_linear <= 0 or self.max_angular <= 0:
             raise ValueError("wheel_base, max_linear, max_angular: expected > 0")
+        zoned = [name for name, layout in BUMPER_LAYOUTS.items() if not layout.continuous]
+        if self.bumper_layout not in zoned:
+            raise ValueError(f"bumper_layout: expected one of {zoned} (a bumper's zones), got {self.bumper_layout!r}")
+        self.senses()  # checks heading_source and camera_delay_frames
+
+    def senses(self) -> DeclaredSenses:
+        """What this robot declares with `episode_start` (docs/protocol.md §3): its pose is odometry."""
+        return DeclaredSenses(pose="odometry", heading=self.heading_source, bumpers=self.bumper_layout,
+                              camera_delay_frames=self.camera_delay_frames)
 
 
 # --- sensors ----------------------------------------------------------------------------------
@@ -139,27 +153,36 @@ class Odometry:
 
 
 class Bumpers:
-    """TODO(robot): read your bump switches (GPIO, the base's sensor packet, ...).
+    """The bump switches, as zones of a named layout (`protocol/bumpers.py`, docs/senses.md).
 
-    `docs/protocol.md`: `direction` is the push the robot received, pointing away from the
-    obstacle, world frame: front bumper heading + π, left one heading − π/2, right one
-    heading + π/2; `force` 0 when not measured.
+    TODO(robot): read your switches (GPIO, the base's sensor packet, ...) in `read`, returning the
+    `signal` of every zone pressed now: for `kobuki` the `kobuki_msgs/BumperEvent` constants (LEFT 0,
+    CENTER 1, RIGHT 2), for `create3` the hazard frame ids (`bump_left` ... `bump_right`).
+
+    A bumper tells which zones are pressed, not where on them nor how hard: the frame carries
+    their centre as the push direction (pointing away from the obstacle, world frame: heading +
+    zone centre + π, docs/protocol.md §3) and force 0.
     """
 
-    def read(self) -> tuple[bool, bool, bool]:  # (front, left, right)
-        return False, False, False
+    def __init__(self, layout: str = "kobuki") -> None:
+        self.layout = bumper_layout(layout)
+        if self.layout.continuous:
+            raise ValueError(f"bumpers: layout {layout!r} has no zones; a bumper's layout has (kobuki, create3)")
+
+    def read(self) -> set[int | str]:
+        return set()
 
     def collision(self, heading: float) -> Collision:
-        front, left, right = self.read()
-        if not (front or left or right):
-            return Collision(hit=False)
-        if left and not right:
-            direction = heading - math.pi / 2
-        elif right and not left:
-            direction = heading + math.pi / 2
-        else:
-            direction = heading + math.pi
-        return Collision(hit=True, direction=math.remainder(direction, math.tau), force=0.0)
+        return zones_collision(self.layout.name, self.read(), heading)
+
+
+def zones_collision(layout: str, pressed: set[int | str], heading: float) -> Collision:
+    """The collision of one frame from the zones pressed (their `signal`s in `layout`) and the
+    odometry's heading [rad]; no zone pressed: no collision. ValueError naming an unknown signal."""
+    zones = pressed_zones(bumper_layout(layout), pressed)
+    if not zones:
+        return Collision(hit=False)
+    return Collision(hit=True, direction=pressed_push(zones, heading), force=0.0)
 
 
 class Motors:
@@ -214,12 +237,12 @@ class DiffDriveRobot:
 
 def run_episode(link: RobotLink, robot: DiffDriveRobot, goal: tuple[float, float], trials: int, max_frames: int,
                 success_radius: float = SUCCESS_RADIUS, agent: dict | None = None,
-                stop: threading.Event | None = None) -> list[RealtimeResult]:
-    """EpisodeStart, then `trials` trials in real time, each ended with TrialEnd."""
+                stop: threading.Event | None = None, senses: DeclaredSenses | None = None) -> list[RealtimeResult]:
+    """EpisodeStart (declaring `senses`), then `trials` trials in real time, each ended with TrialEnd."""
     s = robot.settings
     episode_id = f"robot-{int(time.time())}"
     link.control(EpisodeStart(episode_id=episode_id, goal=goal, success_radius=success_radius,
-                              max_frames=max_frames, motor="velocity", agent=agent))
+                              max_frames=max_frames, motor="velocity", agent=agent, senses=senses))
     results = []
     for trial in range(1, trials + 1):
         # TODO(robot): bring the robot back to its start pose between trials (by hand or by driving),
@@ -274,7 +297,7 @@ def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> 
     odometry, motors = Odometry(), Motors()
     camera = (SyntheticCamera(settings, heading=lambda: odometry.heading) if args.fake_camera
               else UsbCamera(int(args.camera) if args.camera.isdigit() else args.camera, settings))
-    robot = DiffDriveRobot(settings, camera, odometry, Bumpers(), motors)
+    robot = DiffDriveRobot(settings, camera, odometry, Bumpers(settings.bumper_layout), motors)
     try:
         with ExitStack() as stack:
             link = stack.enter_context(RobotLink(RobotLinkSettings(robot_id=args.robot_id, zenoh=zenoh)))
@@ -288,7 +311,7 @@ def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> 
                 recorder.subscribe(link.session, link.keys.telemetry)
             link.wait_for_controller()
             results = run_episode(link, robot, tuple(args.goal), args.trials, args.frames, args.radius,
-                                  json.loads(args.agent) if args.agent else None, stop)
+                                  json.loads(args.agent) if args.agent else None, stop, settings.senses())
     finally:
         motors.stop()
         camera.close()

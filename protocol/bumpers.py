@@ -19,7 +19,7 @@ ahead (left positive), in (−180, 180]. The layouts and their sources are in do
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from protocol.angles import wrap_angle
@@ -129,3 +129,16 @@ def zones_bearing(zones: Sequence[BumperZone]) -> float:
     if not zones:
         raise ValueError("zones_bearing: expected at least one pressed zone, got none")
     return math.atan2(sum(math.sin(z.centre) for z in zones), sum(math.cos(z.centre) for z in zones))
+
+
+def pressed_zones(layout: BumperLayout, signals: Iterable[int | str]) -> tuple[BumperZone, ...]:
+    """The zones of `layout` a robot's message names as pressed (`signal`s: a message constant or
+    a frame id), in the layout's order; ValueError naming a signal the layout has no zone for."""
+    named = {layout.zone_named(signal).name for signal in signals}
+    return tuple(zone for zone in layout.zones if zone.name in named)
+
+
+def pressed_push(zones: Sequence[BumperZone], heading: float) -> float:
+    """[rad] the world-frame push direction that pressed `zones` report: their centre(s)
+    (`zones_bearing`) turned into the world frame with the robot's `heading` (docs/protocol.md §3)."""
+    return push_direction(zones_bearing(zones), heading)

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from protocol.angles import wrap_angle
 from protocol.bumpers import (BUMPER_LAYOUTS, BumperLayout, BumperZone, bumper_layout, contact_bearing,
-                              push_direction, zones_bearing)
+                              pressed_push, pressed_zones, push_direction, zones_bearing)
 
 bearings = st.floats(min_value=-math.pi, max_value=math.pi, allow_nan=False)
 headings = st.floats(min_value=-10.0, max_value=10.0, allow_nan=False)
@@ -92,3 +92,29 @@ def test_bad_layouts_are_refused() -> None:
         BumperZone("a", 0, 10.0, 10.0)
     with pytest.raises(ValueError, match="no zones"):
         BUMPER_LAYOUTS["continuous"].zone_of(0.0)
+
+
+def test_pressed_zones_are_named_by_the_robots_own_signals() -> None:
+    kobuki, create3 = bumper_layout("kobuki"), bumper_layout("create3")
+    # kobuki_msgs/BumperEvent: LEFT 0, CENTER 1, RIGHT 2; returned in the layout's order, once each
+    assert [z.name for z in pressed_zones(kobuki, [0, 2, 0])] == ["right", "left"]
+    assert [z.name for z in pressed_zones(create3, ["bump_front_left", "bump_right"])] == ["right", "front_left"]
+    assert pressed_zones(kobuki, []) == ()
+    with pytest.raises(ValueError, match=r"no zone 3; expected one of \[2, 1, 0\]"):
+        pressed_zones(kobuki, [3])
+    with pytest.raises(ValueError, match="no zone 'bump_front'"):
+        pressed_zones(create3, ["bump_front"])
+
+
+@given(headings)
+def test_a_pressed_zone_pushes_from_its_centre_turned_by_the_heading(heading: float) -> None:
+    # docs/protocol.md §3: the push points away from the obstacle, world frame
+    cases = {("kobuki", (1,)): 0.0, ("kobuki", (0,)): 60.0, ("kobuki", (2,)): -60.0, ("kobuki", (0, 2)): 0.0,
+             ("create3", ("bump_left",)): 72.0, ("create3", ("bump_front_right",)): -36.0,
+             ("create3", ("bump_front_left", "bump_front_center")): 18.0}
+    for (layout, signals), bearing_deg in cases.items():
+        push = pressed_push(pressed_zones(bumper_layout(layout), signals), heading)
+        expected = wrap_angle(heading + math.radians(bearing_deg) + math.pi)
+        assert abs(wrap_angle(push - expected)) < 1e-9, (layout, signals)
+    with pytest.raises(ValueError, match="at least one"):
+        pressed_push((), heading)
