@@ -4,8 +4,13 @@ rmw_zenoh's wire format (`rmw_zenoh.py`) with CDR from `rosbags` (`ros_messages.
 
     camera /camera/image_raw (sensor_msgs/msg/Image) ─┐
     odometry /odom (nav_msgs/msg/Odometry)           ─┼─> Frame at 30 Hz ─> controller
-    bumps /collision (geometry_msgs/msg/Vector3Stamped)┘
+    bumper (settings.bumpers: topic, type, layout)   ─┘
     /cmd_vel (geometry_msgs/msg/Twist) <── linear·v_max, angular·ω_max <── Command
+
+The bumper is a push vector (`geometry_msgs/msg/Vector3Stamped`, one message a bump), a Kobuki's
+`kobuki_ros_interfaces/msg/BumperEvent` or a Create 3's `irobot_create_msgs/msg/HazardDetectionVector`;
+with a zoned layout (protocol/bumpers.py) the frame reports the pressed zones' centre as the push
+direction, turned into the episode frame with the odometry's heading, and no force.
 
 Two Zenoh sessions: one in the ROS graph (a client of the rmw_zenoh router, `rmw_zenohd`, on
 tcp/127.0.0.1:7447 by default) and the controller link (`protocol.robot_link`). The controller's
@@ -38,12 +43,15 @@ import cv2
 import numpy as np
 import zenoh
 
+from deploy.ros2.bumper_state import PressedSignals
 from deploy.ros2.config import RosAdapterSettings
 from deploy.ros2.rmw_zenoh import (DEFAULT_QOS, PUBLISHER, SENSOR_QOS, SUBSCRIPTION, NodeName, Qos, RosInputError,
                                    decode_attachment, encode_attachment, gid, topic_key)
-from deploy.ros2.ros_messages import (IMAGE, ODOMETRY, TWIST, VECTOR3_STAMPED, Pose2D, decode_collision,
+from deploy.ros2.ros_messages import (BUMPER_EVENT, HAZARD_DETECTION_VECTOR, IMAGE, ODOMETRY, TWIST, BumperChange,
+                                      Pose2D, Push, decode_bumper_event, decode_collision, decode_hazards,
                                       decode_image, decode_odometry, encode_twist, type_hash)
 from deploy.robot_adapter import run_episode
+from protocol.bumpers import bumper_layout, contact_bearing, pressed_push, pressed_zones
 from protocol.capture import Capture
 from protocol.helpers.cli_errors import OneLineParser, UsageError, add_debug_option, add_renamed_option
 from protocol.codec import decode
@@ -84,20 +92,29 @@ def entities(settings: RosAdapterSettings) -> dict[str, Entity]:
     return {
         "camera": Entity(SUBSCRIPTION, 1, s.topic("camera_topic"), IMAGE, h(IMAGE), SENSOR_QOS),
         "odom": Entity(SUBSCRIPTION, 2, s.topic("odom_topic"), ODOMETRY, h(ODOMETRY), DEFAULT_QOS),
-        "collision": Entity(SUBSCRIPTION, 3, s.topic("collision_topic"), VECTOR3_STAMPED, h(VECTOR3_STAMPED), DEFAULT_QOS),
+        # the Create 3 publishes its hazards periodically, as sensor data; the other two are one message an event
+        "collision": Entity(SUBSCRIPTION, 3, s.topic("bumpers"), s.bumpers.type, h(s.bumpers.type),
+                            SENSOR_QOS if s.bumpers.type == HAZARD_DETECTION_VECTOR else DEFAULT_QOS),
         "cmd_vel": Entity(PUBLISHER, 4, s.topic("cmd_vel_topic"), TWIST, h(TWIST), DEFAULT_QOS),
     }
 
 
 def decode_sample(role: str, payload: bytes, attachment: bytes | None, settings: RosAdapterSettings):
     """The checked content of one sample on the topic of `role` ("camera": an image array, "odom":
-    a Pose2D, "collision": a Push) and its attachment; RosInputError naming the field otherwise."""
+    a Pose2D, "collision": by the bumper's type a Push, a BumperChange or the frozenset of the
+    zones pressed) and its attachment; RosInputError naming the field otherwise."""
     checked = decode_attachment(attachment)
     if role == "camera":
         return decode_image(payload, settings.distro), checked
     if role == "odom":
         return decode_odometry(payload, settings.distro), checked
     if role == "collision":
+        bumpers = settings.bumpers
+        signals = tuple(zone.signal for zone in bumper_layout(bumpers.layout).zones)
+        if bumpers.type == BUMPER_EVENT:
+            return decode_bumper_event(payload, settings.distro, signals), checked
+        if bumpers.type == HAZARD_DETECTION_VECTOR:
+            return decode_hazards(payload, settings.distro, signals), checked
         return decode_collision(payload, settings.distro, (settings.base_frame, settings.odom_frame)), checked
     raise ValueError(f"role: expected 'camera', 'odom' or 'collision', got {role!r}")
 
@@ -119,7 +136,8 @@ class SensorsAbsent(RuntimeError, UsageError):
 class RosGraph:
     """The adapter's node in the ROS 2 graph: `with RosGraph(settings, zenoh_settings) as ros:`
     declares the node, its subscriptions and its /cmd_vel publisher (data keys and liveliness
-    tokens as rmw_zenoh writes them), and keeps the newest image, pose and collision events."""
+    tokens as rmw_zenoh writes them), and keeps the newest image and pose, the push vectors not yet
+    taken and the bumper zones pressed (`PressedSignals`)."""
 
     def __init__(self, settings: RosAdapterSettings, zenoh_settings: ZenohSettings,
                  wait_router_s: float = 60.0) -> None:
@@ -130,8 +148,9 @@ class RosGraph:
         self.rejects = RejectCounter(log)
         self._lock = threading.Condition()
         self.image, self.pose = Newest(), Newest()
-        self._pushes: list[tuple[float, str]] = []  # collision events not yet taken: (direction, frame_id)
-        self.collisions_received = 0
+        self._pushes: list[tuple[float, str]] = []  # push vectors not yet taken: (direction, frame_id)
+        self._pressed = PressedSignals()  # zones named by BumperEvent / HazardDetectionVector messages
+        self.collisions_received = 0  # good messages on the bumper's topic
         self.cmd_vel_sent = 0
         self.tokens: list[str] = []
 
@@ -197,12 +216,18 @@ class RosGraph:
             self._keep(self.pose, pose, stamp)
 
     def _on_collision(self, sample: zenoh.Sample) -> None:
-        push, _ = self._take("collision", sample)
-        if push is not None:
-            with self._lock:
-                self._pushes.append((push.direction, push.frame_id))
+        bump, _ = self._take("collision", sample)
+        if bump is None:
+            return
+        with self._lock:
+            if isinstance(bump, Push):
+                self._pushes.append((bump.direction, bump.frame_id))
                 del self._pushes[:-64]  # a flood of bumps keeps only the newest
-                self.collisions_received += 1
+            elif isinstance(bump, BumperChange):
+                self._pressed.change(bump.signal, bump.pressed)
+            else:
+                self._pressed.replace(bump)
+            self.collisions_received += 1
 
     # --- for the loop ------------------------------------------------------------------------------
 
@@ -212,6 +237,11 @@ class RosGraph:
             pushes, self._pushes = self._pushes, []
             image = Newest(self.image.value, self.image.stamp_ns, self.image.arrived, self.image.received)
             return image, self.pose.value, pushes
+
+    def take_pressed(self) -> frozenset[int | str]:
+        """The bumper zones (their signals) pressed now or since the last call (`PressedSignals.take`)."""
+        with self._lock:
+            return self._pressed.take()
 
     def wait_for_sensors(self, timeout_s: float) -> None:
         """Block until an image and a pose have come; SensorsAbsent naming what is missing and where."""
@@ -328,17 +358,35 @@ class RosRobot:
         x0, y0 = o.x, o.y
         o.update(pose)
         self.path_length += math.hypot(o.x - x0, o.y - y0)
-        collision = Collision(hit=False)
-        if pushes:
-            direction, frame_id = pushes[-1]
-            odom_direction = direction + pose.yaw if frame_id == s.base_frame else direction
-            collision = Collision(hit=True, direction=o.to_episode_frame(odom_direction), force=0.0)
-            self.collisions += 1
+        collision = self._collision(pushes, pose)
+        self.collisions += collision.hit
         with self._lock:
             if time.monotonic() - newest.arrived > 2.0 / s.rate_hz:
                 self.figures.stale_images += 1
             self._last_stamp = newest.stamp_ns
         return Capture(image=image, x=o.x, y=o.y, heading=o.heading, collision=collision)
+
+    def _collision(self, pushes: list[tuple[float, str]], pose: Pose2D) -> Collision:
+        """This frame's collision: with the `continuous` layout the newest push vector as it is (in
+        the episode frame); with zones, the zones pressed (by the bumper's messages, or by the
+        bearing of each push vector: none outside the bumper's arc) reported by their centre."""
+        s, o = self.settings, self.odometry
+        layout = bumper_layout(s.bumpers.layout)
+        if layout.continuous:
+            if not pushes:
+                return Collision(hit=False)
+            direction, frame_id = pushes[-1]
+            odom_direction = direction + pose.yaw if frame_id == s.base_frame else direction
+            return Collision(hit=True, direction=o.to_episode_frame(odom_direction), force=0.0)
+        signals = set(self.ros.take_pressed())
+        for direction, frame_id in pushes:
+            zone = layout.zone_of(contact_bearing(direction, 0.0 if frame_id == s.base_frame else pose.yaw))
+            if zone is not None:
+                signals.add(zone.signal)
+        zones = pressed_zones(layout, signals)
+        if not zones:
+            return Collision(hit=False)
+        return Collision(hit=True, direction=pressed_push(zones, o.heading), force=0.0)
 
     def drive(self, command: Command | None) -> None:
         s = self.settings
@@ -476,7 +524,8 @@ def main(argv: list[str] | None = None, stop: threading.Event | None = None) -> 
         link.taps.append(robot.tap)
         ros.wait_for_sensors(settings.sensor_timeout_s)
         link.wait_for_controller()
-        results = run_episode(link, robot, goal, args.trials, args.frames, args.radius, agent, stop)
+        results = run_episode(link, robot, goal, args.trials, args.frames, args.radius, agent, stop,
+                              settings.declared_senses())
         robot.stop()
         report = summary(robot, results, goal, args.radius)
         report["commands_rejected"] = link.stats.commands_rejected

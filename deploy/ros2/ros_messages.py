@@ -1,7 +1,11 @@
-"""The four ROS 2 messages the adapter speaks, as CDR through `rosbags` (no ROS installed): what
-comes in (`sensor_msgs/msg/Image`, `nav_msgs/msg/Odometry`, `geometry_msgs/msg/Vector3Stamped`)
-decoded and held to what protocol v1 needs, what goes out (`geometry_msgs/msg/Twist`) encoded.
-A message that does not decode or makes no sense raises `RosInputError` naming the field.
+"""The ROS 2 messages the adapter speaks, as CDR through `rosbags` (no ROS installed): what comes
+in (`sensor_msgs/msg/Image`, `nav_msgs/msg/Odometry`, and the bumper: `geometry_msgs/msg/Vector3Stamped`,
+`kobuki_ros_interfaces/msg/BumperEvent` or `irobot_create_msgs/msg/HazardDetectionVector`) decoded
+and held to what protocol v1 needs, what goes out (`geometry_msgs/msg/Twist`) encoded. A message
+that does not decode or makes no sense raises `RosInputError` naming the field.
+
+`rosbags` ships the standard messages; the two robots' bumper messages are registered from their
+official definitions, copied into `msg/` (its README says from where, and under which licence).
 """
 
 from __future__ import annotations
@@ -9,10 +13,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 from rosbags.serde import SerdeError
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from deploy.ros2.rmw_zenoh import HUMBLE_TYPE_HASH, RosInputError
 
@@ -20,6 +25,19 @@ IMAGE = "sensor_msgs/msg/Image"
 ODOMETRY = "nav_msgs/msg/Odometry"
 VECTOR3_STAMPED = "geometry_msgs/msg/Vector3Stamped"
 TWIST = "geometry_msgs/msg/Twist"
+BUMPER_EVENT = "kobuki_ros_interfaces/msg/BumperEvent"
+HAZARD_DETECTION = "irobot_create_msgs/msg/HazardDetection"
+HAZARD_DETECTION_VECTOR = "irobot_create_msgs/msg/HazardDetectionVector"
+
+MSG_DIR = Path(__file__).resolve().parent / "msg"
+# Registered from msg/, each after the types it uses.
+COPIED_TYPES = (BUMPER_EVENT, HAZARD_DETECTION, HAZARD_DETECTION_VECTOR)
+# The bumper messages, and the layouts (protocol/bumpers.py) whose zones each names. A push vector
+# names none: a zoned layout takes the zone the push's bearing presses (None: any layout).
+BUMPER_TYPES: dict[str, tuple[str, ...] | None] = {
+    VECTOR3_STAMPED: None, BUMPER_EVENT: ("kobuki",), HAZARD_DETECTION_VECTOR: ("create3",)}
+BUMPER_EVENT_PRESSED = 1  # BumperEvent.state PRESSED (RELEASED 0), from its .msg
+HAZARD_BUMP = 1  # HazardDetection.type BUMP, from its .msg
 
 DISTROS = {"humble": Stores.ROS2_HUMBLE, "jazzy": Stores.ROS2_JAZZY, "kilted": Stores.ROS2_KILTED}
 
@@ -32,11 +50,21 @@ MAX_CAMERA_SIDE = 8192  # [px] a camera image larger than this per side is refus
 MAX_POSITION = 1e6  # [m] protocol v1 refuses positions beyond this
 
 
+def msg_path(ros_type: str) -> Path:
+    """The copied `.msg` file of `ros_type` ("package/msg/Name")."""
+    package, _, name = ros_type.split("/")
+    return MSG_DIR / package / "msg" / f"{name}.msg"
+
+
 @lru_cache(maxsize=None)
 def typestore(distro: str):
+    """`distro`'s standard messages, and the bumper messages of COPIED_TYPES from their .msg files."""
     if distro not in DISTROS:
         raise ValueError(f"distro: expected one of {sorted(DISTROS)}, got {distro!r}")
-    return get_typestore(DISTROS[distro])
+    store = get_typestore(DISTROS[distro])
+    for ros_type in COPIED_TYPES:
+        store.register(get_types_from_msg(msg_path(ros_type).read_text(), ros_type))
+    return store
 
 
 def type_hash(ros_type: str, distro: str) -> str:
@@ -134,6 +162,42 @@ def decode_collision(payload: bytes, distro: str, frames: tuple[str, ...]) -> Pu
     if math.hypot(vx, vy) < 1e-9:
         raise RosInputError("vector", "expected a non-zero push direction in x, y")
     return Push(math.atan2(vy, vx), m.header.frame_id)
+
+
+@dataclass(frozen=True)
+class BumperChange:
+    """A Kobuki bumper event: one zone (its `BumperEvent.bumper`) pressed or released."""
+
+    signal: int  # LEFT 0, CENTER 1, RIGHT 2
+    pressed: bool
+
+
+def decode_bumper_event(payload: bytes, distro: str, signals: tuple[int | str, ...]) -> BumperChange:
+    """A `kobuki_ros_interfaces/msg/BumperEvent`. Refused: a `bumper` not among `signals` (the
+    layout's zones) ("bumper"), a `state` neither RELEASED nor PRESSED ("state")."""
+    m = _decode(payload, BUMPER_EVENT, distro)
+    if m.bumper not in signals:
+        raise RosInputError("bumper", f"expected one of {list(signals)}, got {m.bumper}")
+    if m.state not in (0, BUMPER_EVENT_PRESSED):
+        raise RosInputError("state", f"expected 0 (RELEASED) or {BUMPER_EVENT_PRESSED} (PRESSED), got {m.state}")
+    return BumperChange(int(m.bumper), m.state == BUMPER_EVENT_PRESSED)
+
+
+def decode_hazards(payload: bytes, distro: str, signals: tuple[int | str, ...]) -> frozenset[str]:
+    """The bumper zones a `irobot_create_msgs/msg/HazardDetectionVector` says are pressed now:
+    the frame ids of its BUMP detections (other hazards are not bumps and are passed over).
+    Refused: a BUMP in a frame that is none of `signals` ("detections.header.frame_id")."""
+    m = _decode(payload, HAZARD_DETECTION_VECTOR, distro)
+    bumps = set()
+    for detection in m.detections:
+        if detection.type != HAZARD_BUMP:
+            continue
+        frame_id = detection.header.frame_id
+        if frame_id not in signals:
+            raise RosInputError("detections.header.frame_id",
+                                f"expected a bump in one of {list(signals)}, got {frame_id[:64]!r}")
+        bumps.add(frame_id)
+    return frozenset(bumps)
 
 
 # --- out ---------------------------------------------------------------------------------------
