@@ -28,6 +28,9 @@ every frame, e.g. `--linear 0 --angular 0.5` to turn in place). Checks:
 A body that ends its run inside the window (its token goes after its frames: a robot adapter's
 last trial ended) is judged on the time it ran, and the report says "ended after N frames".
 
+The report also says which senses the body declares with `episode_start` (`senses`:
+protocol/declared_senses.py; not a check: a body may declare none, and then they are unknown).
+
 Uses only `protocol`, Zenoh and numpy, so a robot integrator runs it with the controller installed.
 Exit code 0 when every check passes, 1 otherwise.
 """
@@ -51,6 +54,7 @@ import zenoh
 from protocol.angles import wrap_angle
 from protocol.helpers.cli_errors import OneLineParser, UsageError, add_debug_option, add_renamed_option, run_main
 from protocol.codec import decode, encode
+from protocol.declared_senses import DeclaredSenses
 from protocol.errors import ProtocolError
 from protocol.helpers.measurement import machine_info, percentiles
 from protocol.keys import Keys
@@ -125,14 +129,24 @@ class Report:
     checks: list[Check]
     machine: dict
     ended_after: int | None = None  # frames, when the body ended its run inside the window
+    episodes: int = 0  # episode_start requests answered
+    senses: DeclaredSenses | None = None  # what the last episode_start declared; None: nothing
 
     @property
     def ok(self) -> bool:
         return all(c.ok for c in self.checks)
 
+    def senses_line(self) -> str:
+        if not self.episodes:
+            return "no episode_start came: nothing declared"
+        if self.senses is None:
+            return "not declared (episode_start carried no senses: unknown)"
+        return self.senses.describe()
+
     def as_dict(self) -> dict:
         return {"robot_id": self.robot_id, "ok": self.ok, "checks": [c.as_dict() for c in self.checks],
-                "ended_after_frames": self.ended_after, "machine": self.machine}
+                "ended_after_frames": self.ended_after, "machine": self.machine,
+                "senses": None if self.senses is None else self.senses.as_map(), "senses_summary": self.senses_line()}
 
 
 def format_report(report: Report) -> str:
@@ -143,6 +157,7 @@ def format_report(report: Report) -> str:
             lines.append(f"        - {text}")
         if c.failure_count > len(c.failures):
             lines.append(f"        ... and {c.failure_count - len(c.failures)} more")
+    lines.append(f"      {'senses':<12} {report.senses_line()}")
     passed = sum(c.ok for c in report.checks)
     ended = f" (the body ended after {report.ended_after} frames)" if report.ended_after is not None else ""
     lines.append(f"{'CONFORMS' if report.ok else 'DOES NOT CONFORM'}{ended}: {passed}/{len(report.checks)} checks passed")
@@ -426,7 +441,9 @@ class ConformanceChecker:
             self._judge_deadman()
             checks.append(self.c_deadman)
         return Report(robot_id=s.robot_id, checks=checks, machine=machine_info(),
-                      ended_after=len(self.arrivals) if self.ended_at is not None else None)
+                      ended_after=len(self.arrivals) if self.ended_at is not None else None,
+                      episodes=self.control_counts["episode_start"],
+                      senses=self.episode.senses if self.episode is not None else None)
 
     def _judge_rate(self) -> None:
         s = self.s

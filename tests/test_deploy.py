@@ -154,3 +154,5 @@ def test_adapter_conforms(tmp_path: Path) -> None:
         stop.set()
         thread.join(timeout=10)
     assert report.ok, format_report(report)
+    assert report.senses == adapter.RobotSettings().senses()  # declared with episode_start, reported
+    assert f"senses       {adapter.RobotSettings().senses().describe()}" in format_report(report)

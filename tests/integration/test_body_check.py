@@ -109,6 +109,8 @@ def test_broken_body_fails_with_every_fault_named(tmp_path: Path) -> None:
     assert not checks["applied_seq"]["ok"] and "still reports applied_seq -1" in " ".join(checks["applied_seq"]["failures"])
     assert not checks["deadman"]["ok"] and "still changed" in checks["deadman"]["failures"][0]
     assert "DOES NOT CONFORM" in out.stdout
+    # it declared no senses: said so, not failed for it
+    assert report["senses"] is None and "senses       not declared" in out.stdout, out.stdout
 
 
 def test_a_body_that_ends_inside_the_window_is_judged_on_its_run(tmp_path: Path) -> None:
@@ -133,3 +135,7 @@ def test_a_body_that_ends_inside_the_window_is_judged_on_its_run(tmp_path: Path)
     checks = {c.name: c for c in report.checks}
     assert checks["liveliness"].figures["subscribes_cmd"] and checks["liveliness"].figures["vanished"] == 1
     assert took < 10.0  # it stopped when the body ended, not at the end of the window
+    # the template declares its senses from its settings (deploy/robot_adapter.py RobotSettings)
+    assert report.senses is not None and report.senses.pose == "odometry" and report.senses.bumpers == "kobuki"
+    assert "senses       pose odometry, bumpers kobuki (3 zones, their centres), camera delay unknown" in text, text
+    assert report.as_dict()["senses"] == {"pose": "odometry", "bumpers": "kobuki"}

@@ -80,3 +80,17 @@ def test_describe_names_every_entry_and_what_is_unknown() -> None:
     text = DeclaredSenses(pose="odometry", heading="gyro", bumpers="create3", camera_delay_frames=2).describe()
     assert text == "pose odometry (heading from gyro), bumpers create3 (5 zones, their centres), camera delay 2 frame(s)"
     assert "the exact push direction" in DeclaredSenses(pose="truth", bumpers="continuous").describe()
+
+
+def test_the_conformance_report_says_what_a_body_declares() -> None:
+    from protocol.body_check import Report, format_report
+
+    def report(episodes: int, senses: DeclaredSenses | None) -> Report:
+        return Report(robot_id="r", checks=[], machine={}, episodes=episodes, senses=senses)
+
+    assert "no episode_start came" in format_report(report(0, None))
+    assert "senses       not declared" in format_report(report(1, None))
+    declared = DeclaredSenses(pose="odometry", heading="gyro", bumpers="create3")
+    assert f"senses       {declared.describe()}" in format_report(report(2, declared))
+    assert report(2, declared).as_dict()["senses"] == {"pose": "odometry", "heading": "gyro", "bumpers": "create3"}
+    assert report(1, None).as_dict()["senses"] is None
