@@ -94,3 +94,15 @@ def test_the_conformance_report_says_what_a_body_declares() -> None:
     assert f"senses       {declared.describe()}" in format_report(report(2, declared))
     assert report(2, declared).as_dict()["senses"] == {"pose": "odometry", "heading": "gyro", "bumpers": "create3"}
     assert report(1, None).as_dict()["senses"] is None
+
+
+def test_recordings_schema_takes_the_declaration() -> None:
+    jsonschema = pytest.importorskip("jsonschema")
+    from protocol.recording import json_schema
+
+    schema = json_schema(EpisodeStart)
+    for senses in (None, DeclaredSenses(pose="odometry", heading="gyro", bumpers="kobuki", camera_delay_frames=1)):
+        wire = msgpack.unpackb(encode(EpisodeStart(**EPISODE, senses=senses)))
+        jsonschema.validate(wire, schema)
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate({**msgpack.unpackb(encode(EpisodeStart(**EPISODE))), "senses": {"force": 1}}, schema)
