@@ -12,6 +12,7 @@ import logging
 from dataclasses import dataclass, replace
 from typing import Callable, Sequence
 
+from protocol.declared_senses import DeclaredSenses
 from protocol.messages import EpisodeStart
 from simhost.task.tasks import Task
 from simhost.task.trial import Body, Link, TrialRecord, TrialSpec, run_trial
@@ -38,13 +39,13 @@ class EpisodePlan:
         """[m] the success radius the trials are scored with."""
         return self.success_radius if self.success_radius is not None else self.task.success_radius
 
-    def episode_start(self, resume: bool = False) -> EpisodeStart:
+    def episode_start(self, resume: bool = False, senses: DeclaredSenses | None = None) -> EpisodeStart:
         """The controller's `EpisodeStart`: its stop radius is the task's where the task stops the
-        trial there (`end_within`), else the score's radius."""
+        trial there (`end_within`), else the score's radius; `senses`, what the body declares it senses."""
         return EpisodeStart(episode_id=self.episode_id, goal=self.goal,
                             success_radius=self.task.stop_radius or self.radius,
                             max_frames=self.task.max_frames, motor=self.motor,  # type: ignore[arg-type]
-                            agent=self.agent, resume=resume)
+                            agent=self.agent, resume=resume, senses=senses)
 
 
 def run_episode(
@@ -62,7 +63,7 @@ def run_episode(
     controller is back and resumed the episode from its memory): that trial then runs again."""
     log = log or logging.getLogger("simhost.task.episode_runner")
     task = plan.task
-    started = link.control(plan.episode_start())
+    started = link.control(plan.episode_start(senses=getattr(body, "declared_senses", None)))  # a body may declare
     spec = TrialSpec(
         episode_id=plan.episode_id, trial=1, start=plan.start, goal=plan.goal,
         success_radius=plan.radius, max_frames=task.max_frames,

@@ -16,6 +16,8 @@ from protocol.capture import Capture
 from protocol.messages import CONTROL_HZ, Collision, Command
 from protocol.motors import DEFAULT_MOTOR, DISCRETE_MODE, motor_kind
 from simhost.senses.actuation import CommandDelay, DiscreteActuation
+from protocol.declared_senses import DeclaredSenses
+from simhost.senses.declared import declared_senses
 from simhost.senses.robot_senses import RobotSenses, Truth
 from simhost.senses.settings import SenseSettings
 from simhost.world.camera import CameraSettings
@@ -184,6 +186,11 @@ class KinematicRobot:
         if self._capture is None:
             raise RuntimeError("sense: reset() the robot first")
         return self._capture
+
+    @property
+    def declared_senses(self) -> DeclaredSenses:
+        """What this body declares it senses (`EpisodeStart.senses`), in a robot adapter's words."""
+        return declared_senses(self.settings.senses)
 
     def truth(self) -> Truth:
         """The world as it is now: the true pose and the true contact of the last step."""

@@ -20,6 +20,8 @@ from protocol.capture import Capture
 from protocol.messages import Collision, Command
 from protocol.motors import DEFAULT_MOTOR, DISCRETE_MODE
 from simhost.senses.actuation import CommandDelay, DiscreteActuation
+from protocol.declared_senses import DeclaredSenses
+from simhost.senses.declared import declared_senses
 from simhost.senses.robot_senses import RobotSenses, Truth
 from simhost.senses.settings import SenseSettings, senses_from_dict
 from simhost.world.motors import sim_motor
@@ -146,6 +148,11 @@ class SimBody:
         if self._capture is None:
             raise RuntimeError("sense: reset() the body first")
         return self._capture
+
+    @property
+    def declared_senses(self) -> DeclaredSenses:
+        """What this body declares it senses (`EpisodeStart.senses`), in a robot adapter's words."""
+        return declared_senses(self.settings.senses)
 
     def truth(self) -> Truth:
         """The world as it is now: the true pose and the true contact of the last step."""

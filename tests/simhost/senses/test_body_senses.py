@@ -218,3 +218,24 @@ def test_settings_round_trip_with_their_senses() -> None:
     assert SimBodySettings.from_dict(legacy).senses.is_ideal
     assert settings.senses.changes() == {"camera": {"noise": 0.1}, "actuation": {"sliding": False}}
     assert dataclasses.replace(settings, senses=SenseSettings()).senses.changes() == {}
+
+
+def test_the_episode_start_declares_what_the_body_senses() -> None:
+    from protocol.codec import decode
+    from protocol.messages import EpisodeStart
+    from simhost.senses.settings import named_senses
+    from simhost.task.episode_runner import EpisodePlan, run_episode
+    from simhost.task.tasks import task_named
+    from simhost.transport.inproc import InprocLink
+
+    robot = KinematicRobot(room_with_obstacle(), KinematicSettings(motor="velocity", camera=SMALL,
+                                                                   senses=named_senses("typical", "velocity")))
+    sent: list[bytes] = []
+    with InprocLink() as link:
+        link.taps.append(lambda key, payload, direction, *rest: sent.append(payload) if direction == "out" else None)
+        plan = EpisodePlan("k", start=(1.0, 3.0, 0.0), goal=(5.0, 3.0), motor="velocity",
+                           task=dataclasses.replace(task_named("igibson"), max_frames=3), agent={"variant": "A2"}, max_trials=1)
+        run_episode(link, robot, plan)
+    start = decode(sent[0], (EpisodeStart,))
+    assert (start.senses.pose, start.senses.heading, start.senses.bumpers, start.senses.camera_delay_frames) == \
+        ("odometry", "gyro", "create3", 2)
