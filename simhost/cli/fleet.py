@@ -16,7 +16,9 @@ from pathlib import Path
 
 from protocol.helpers.cli_errors import UsageError
 
-from simhost.cli.options import add_camera_options, add_frames_option, add_trials_option, renderer_from
+from protocol.motors import DEFAULT_MOTOR
+from simhost.cli.options import (add_camera_options, add_frames_option, add_senses_options, add_trials_option,
+                                 renderer_from, senses_from)
 from simhost.perf.fleet import FleetSettings, format_fleet, format_scaling, run_fleet
 
 
@@ -41,15 +43,18 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=Path("results/fleet"), help="the router's and every pair's files")
     p.add_argument("--json", type=Path, default=None)
     add_camera_options(p)
+    add_senses_options(p)
     p.set_defaults(handler=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    senses_from(args, DEFAULT_MOTOR)  # checked before any pair starts (the pairs run the default motor)
     results = []
     for n in args.robots:
         try:
             settings = FleetSettings(robots=n, out=args.out / f"n{n}", seconds=args.seconds, size=args.size,
-                                     max_frames=args.frames, max_trials=args.trials, renderer=renderer_from(args))
+                                     max_frames=args.frames, max_trials=args.trials, renderer=renderer_from(args),
+                                     senses=args.senses, sense=tuple(args.sense))
         except ValueError as exc:
             raise UsageError(f"fleet: {exc}") from None
         result = run_fleet(settings)

@@ -48,6 +48,8 @@ class FleetSettings:
     episode_stride: int = 7  # validation episodes between two pairs' first ones (7 = one scene)
     ready_timeout_s: float = 600.0  # [s] for every pair to be up (N processes starting on 2 cores)
     renderer: str = DEFAULT_RENDERER  # every pair's camera: "auto" | "gl" | "tiny" (`simhost.world.camera`)
+    senses: str = "ideal"  # every pair's `--senses` (docs/senses.md)
+    sense: tuple[str, ...] = ()  # and its `--sense` overrides
 
     def __post_init__(self) -> None:
         if not 1 <= self.robots <= 64:
@@ -67,7 +69,8 @@ def pair_args(s: FleetSettings, k: int, router: str, barrier: Path) -> list[str]
             "--size", str(s.size), "--frames", str(s.max_frames), "--trials", str(s.max_trials),
             "--episode-offset", str(s.episode_stride * k), "--robot-id", robot_id(k), "--router", router,
             "--no-tracemalloc", "--barrier", str(barrier), "--out", str(out), "--json", str(out / "soak.json"),
-            "--quiet", "--renderer", s.renderer]
+            "--quiet", "--renderer", s.renderer, "--senses", s.senses,
+            *(arg for override in s.sense for arg in ("--sense", override))]
 
 
 def run_fleet(s: FleetSettings, log: logging.Logger | None = None) -> dict:
