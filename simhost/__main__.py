@@ -15,7 +15,7 @@ from protocol.helpers.cli_errors import OneLineParser, add_debug_option, run_mai
 # In the order `--help` lists them.
 COMMANDS = ("run", "episodes", "kinematic", "bench", "sweep", "report", "speed", "scaling", "latency",
             "live_overhead", "soak", "fleet", "partitions", "record", "replay", "robot_figures", "conformance", "recheck",
-            "sense_sweep")
+            "sense_sweep", "senses_compare")
 
 
 def main(argv: list[str] | None = None) -> int:
