@@ -27,7 +27,7 @@ import tracemalloc
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from controller.memory_store import write_atomic
+from protocol.helpers.atomic_files import write_atomic
 from protocol.helpers.measurement import rss_bytes
 
 

@@ -6,9 +6,8 @@ arrays plus one ``__meta__`` entry: UTF-8 JSON with the format name and version,
 caller's metadata (settings), and a SHA-256 over every array's name, dtype, shape and
 bytes. Reading verifies all of it; anything wrong is a ``ValueError`` that says what.
 
-Writing is atomic: the bytes go to a temporary file in the same directory, are flushed and
-fsync'ed, and the temporary file replaces the target with ``os.replace``; a failure at any
-point leaves the old file as it was and removes the temporary file.
+Writing is atomic (`protocol.helpers.atomic_files.write_atomic`): a failure at any point leaves
+the old file as it was.
 """
 
 from __future__ import annotations
@@ -17,7 +16,6 @@ import hashlib
 import io
 import json
 import os
-import tempfile
 from collections.abc import Mapping
 from typing import Any
 
@@ -79,40 +77,6 @@ def unpack(
     if not isinstance(meta, dict):
         raise ValueError(f"{source}: meta: expected a mapping, got {type(meta).__name__}")
     return arrays, meta
-
-
-def write_atomic(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temp file in the same dir, fsync, os.replace)."""
-    target = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(target))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".mbcx", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    _fsync_dir(directory)
-
-
-def _fsync_dir(directory: str) -> None:
-    """Persist the rename itself (POSIX); skipped where directories cannot be opened."""
-    try:
-        dfd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(dfd)
-    except OSError:
-        pass
-    finally:
-        os.close(dfd)
 
 
 def read(path: str | os.PathLike[str]) -> tuple[dict[str, np.ndarray], dict[str, Any]]:

@@ -52,6 +52,7 @@ from controller.memory_consolidation import (
     consolidate,
 )
 from controller.settings import LEFT, RIGHT, AgentSettings
+from protocol.helpers.atomic_files import write_atomic
 
 Q_LEVELS = 255  # PN rate quantisation: q = round(255 x) ∈ {0..255}
 SIGNED_LEVELS = 1000  # signed PN rates (rule V8): q = round(1000 x) + 1000 ∈ {0..2000}
@@ -357,7 +358,7 @@ class MushroomBody:
         its checksum is stored to prove it is the same)."""
         meta = {"settings": self._settings.to_mapping(),
                 "connectivity_checksum": self.connectivity_checksum}
-        memory_store.write_atomic(path, memory_store.pack(self._memory_arrays(), meta))
+        write_atomic(path, memory_store.pack(self._memory_arrays(), meta))
 
     def load(self, path: str | os.PathLike[str]) -> None:
         """Replace the memory with a saved one; ``ValueError`` if it does not fit this MB.

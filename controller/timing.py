@@ -27,7 +27,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import gc  # noqa: E402
-import json  # noqa: E402
 import math  # noqa: E402
 import time  # noqa: E402
 import tracemalloc  # noqa: E402
@@ -41,6 +40,7 @@ from controller import central_complex as cx  # noqa: E402
 from controller.agent import Agent, Observation, StepOutput, escape_rules  # noqa: E402
 from controller.mushroom_body import kwta  # noqa: E402
 from controller.settings import LEFT, RIGHT, AgentSettings  # noqa: E402
+from protocol.helpers.atomic_files import write_json  # noqa: E402
 from protocol.helpers.cli_errors import OneLineParser, add_debug_option, run_main  # noqa: E402
 from protocol.helpers.measurement import machine_info as host_machine_info  # noqa: E402
 from protocol.helpers.measurement import percentiles, rss_bytes  # noqa: E402
@@ -360,11 +360,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     result = run(args.steps, args.naive_steps, args.growth_steps, args.seed, args.n_kc, args.size, args.motor)
     print(summary(result))
     if args.json:
-        directory = os.path.dirname(os.path.abspath(args.json))
-        os.makedirs(directory, exist_ok=True)
-        with open(args.json, "w") as f:
-            json.dump(result, f, indent=2)
-            f.write("\n")
+        write_json(args.json, result, indent=2, newline=True)
     return 0
 
 

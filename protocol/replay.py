@@ -18,13 +18,13 @@ Exit code 0 when every compared command (and consolidation) matches, 1 otherwise
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Literal
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import OneLineParser, add_debug_option, add_renamed_option, run_main
 from protocol.codec import decode
 from protocol.errors import ProtocolError
@@ -226,8 +226,7 @@ def main(argv: list[str] | None = None) -> int:
         report = replay(recording, link, args.frames, source=str(args.recording))
     print(format_report(report))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(report.as_dict(), indent=1))
+        write_json(args.json, report.as_dict())
     return 0 if report.ok else 1
 
 

@@ -24,7 +24,6 @@ import argparse
 import json
 import logging
 import math
-import os
 import signal
 import sys
 import threading
@@ -45,6 +44,7 @@ from deploy.ros2.ros_messages import (IMAGE, ODOMETRY, TWIST, VECTOR3_STAMPED, P
                                       decode_image, decode_odometry, encode_twist, type_hash)
 from deploy.robot_adapter import run_episode
 from protocol.capture import Capture
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import OneLineParser, UsageError, add_debug_option, add_renamed_option
 from protocol.codec import decode
 from protocol.errors import ProtocolError
@@ -415,13 +415,6 @@ def open_when_router_listens(zenoh_settings: ZenohSettings, wait_s: float, every
                             ROUTER_HINT.format(endpoint=zenoh_settings.connect[0]))
                 said, last_said = True, now
             time.sleep(0.2)
-
-
-def write_json(path: Path, data: dict) -> None:
-    """Write `data` as JSON atomically (temporary file, then rename)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1))
-    os.replace(tmp, path)
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:

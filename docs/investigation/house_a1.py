@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from protocol.helpers.atomic_files import write_json
 from simhost.experiments.jobs import RunSpec, job_from_episode
 from simhost.experiments.results_log import ResultsLog, read_lines
 from simhost.experiments.runner import run_pending
@@ -171,7 +172,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = {"overrides": {k: list(v) if isinstance(v, tuple) else v for k, v in overrides.items()},
                "episodes": str(path), "n": n, "SR": round(sr, 4), "SPL": round(spl, 4), "collisions": round(coll, 2),
                "outcomes": outcomes, "straight_free": round(sum(free) / len(free), 4)}
-    (args.out / "a1_summary.json").write_text(json.dumps(summary, indent=1))
+    write_json(args.out / "a1_summary.json", summary)
     return 0
 
 

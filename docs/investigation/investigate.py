@@ -42,6 +42,7 @@ from controller.agent import Agent
 from controller.mushroom_body import MushroomBody, draw_connectivity
 from controller.settings import AgentSettings
 from controller.vision import Vision
+from protocol.helpers.atomic_files import write_json
 from protocol.messages import Command, EpisodeStart
 from simhost.task.datasets import standard_dataset
 from simhost.task.trial import TrialSpec, run_trial
@@ -643,7 +644,7 @@ def probe_cycle(out: Path, trial_max: int = 3) -> dict:
     fig.tight_layout(); fig.savefig(out.parent / "investigation_cycle.png", dpi=110); plt.close(fig)
     res = {"trial": trial, "frame": n, "xy": [x, y], "heading_deg": math.degrees(h), "goal_rel_deg": rel_goal,
            "sweep": rows}
-    (out / "cycle_probe.json").write_text(json.dumps(res, indent=1))
+    write_json(out / "cycle_probe.json", res)
     return res
 
 
@@ -765,7 +766,7 @@ def main(argv: list[str] | None = None) -> int:
                 res[robot][mapping] = measure_views(views, mapping)
                 print(robot, mapping, round(time.time() - t0), "s", json.dumps(
                     {k: res[robot][mapping][k] for k in ("unrelated_same_scene", "traps")}), flush=True)
-                (a.out / name).write_text(json.dumps(res, indent=1))
+                write_json(a.out / name, res)
         figures(a.out)
     elif a.cmd == "closed":
         closed_loop(a.out, a.episodes, a.configs.split(","), a.trials, a.limit)

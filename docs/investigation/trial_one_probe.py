@@ -12,10 +12,10 @@ difference, the collisions and learning events of both, and writes every frame o
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.messages import EpisodeStart
 from simhost.task.datasets import standard_dataset
 from simhost.world.camera import CameraSettings
@@ -74,4 +74,4 @@ print("frames with |phi| >= 20 deg:", len(big), big[:10])
 print("escape frames: full", sum(r["mode"] == "escape" for r in full), "of", len(full),
       "; A2", sum(r["mode"] == "escape" for r in a2), "of", len(a2))
 args.out.mkdir(parents=True, exist_ok=True)
-(args.out / f"trial_one_{ep_id}.json").write_text(json.dumps({"episode": ep_id, "A2": a2, "full": full}))
+write_json(args.out / f"trial_one_{ep_id}.json", {"episode": ep_id, "A2": a2, "full": full}, indent=None)

@@ -12,11 +12,11 @@ Writes `<out>/conformance.md` and `conformance.json`. A benchmark: it prints, it
 from __future__ import annotations
 
 import argparse
-import json
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import UsageError, add_renamed_option
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
 from simhost.cli.options import (add_agent_option, add_frames_option, add_out_option, body_from, positive_int,
@@ -80,7 +80,7 @@ def _write(out: Path, runs: ConformanceRuns) -> int:
     summary, text = tables(runs)
     out.mkdir(parents=True, exist_ok=True)
     (out / "conformance.md").write_text(text)
-    (out / "conformance.json").write_text(json.dumps({"agent": runs.agent, **summary}, indent=1) + "\n")
+    write_json(out / "conformance.json", {"agent": runs.agent, **summary}, newline=True)
     print(text)
     return 0
 

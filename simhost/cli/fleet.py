@@ -11,9 +11,9 @@ list: each size runs in turn and a last table puts them side by side. The runs o
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import UsageError
 
 from simhost.cli.options import add_camera_options, add_frames_option, add_trials_option, renderer_from
@@ -58,9 +58,6 @@ def run(args: argparse.Namespace) -> int:
     if len(results) > 1:
         print(format_scaling(results))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.json.with_suffix(".tmp")
-        tmp.write_text(json.dumps({"runs": results}, indent=1))
-        tmp.replace(args.json)
+        write_json(args.json, {"runs": results})
         print(f"wrote {args.json}")
     return 0

@@ -4,10 +4,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.robot_link import RobotLink, RobotLinkSettings
 from protocol.transport import ZenohSettings, free_tcp_endpoint
 from simhost.cli.options import (add_camera_options, add_frames_option, add_link_options, add_motor_option,
@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         endpoint = free_tcp_endpoint()
         with controller_process(endpoint, robot_id=args.robot_id, log_path=args.out / "controller.log"):
             episode(endpoint)
-    (args.out / "results.json").write_text(json.dumps(rows, indent=1))
+    write_json(args.out / "results.json", rows)
     print(f"{'trial':>5} {'outcome':>8} {'frames':>6} {'collisions':>10} {'path m':>7}")
     for r in rows:
         print(f"{r['trial']:>5} {r['outcome']:>8} {r['frames']:>6} {r['collisions']:>10} {r['path_length']:>7.2f}")

@@ -8,9 +8,9 @@ CPU-burning processes meanwhile. Prints a table; `--json PATH` writes
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import UsageError
 from simhost.cli.options import (add_camera_options, add_chassis_option, add_motor_option, add_task_option, body_from,
                                  task_from)
@@ -42,7 +42,6 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"latency: {exc}") from None
     print(format_table(results))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results, indent=1))
+        write_json(args.json, results)
         print(f"wrote {args.json}")
     return 0

@@ -6,10 +6,10 @@ slowdown, the per-frame p50 / p99, what the viewer received, and the machine wit
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.measurement import machine_info
 from simhost.cli.options import (add_camera_options, add_chassis_option, add_frames_option, add_motor_option,
                                  add_task_option, body_from, positive_int, task_from)
@@ -60,9 +60,7 @@ def run(args: argparse.Namespace) -> int:
           f" frame p99 {p99_on:.2f} ms")
     print(f"slowdown: {100 * slowdown:.1f} % (target <= 10 %)")
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"machine": machine, "load_before": load_before, "motor": args.motor,
-                                         "scene": args.scene, "frames": args.frames, "runs": runs,
-                                         "slowdown": slowdown}, indent=1))
+        write_json(args.json, {"machine": machine, "load_before": load_before, "motor": args.motor,
+                               "scene": args.scene, "frames": args.frames, "runs": runs, "slowdown": slowdown})
         print(f"wrote {args.json}")
     return 0

@@ -11,9 +11,9 @@ episode went on (`simhost.perf.partitions` says what each figure is). Prints a t
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import UsageError
 from simhost.cli.options import add_frames_option
 
@@ -44,9 +44,6 @@ def run(args: argparse.Namespace) -> int:
     result = run_partitions(picked, settings, args.out)
     print(format_partitions(result))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.json.with_suffix(".tmp")
-        tmp.write_text(json.dumps(result, indent=1))
-        tmp.replace(args.json)
+        write_json(args.json, result)
         print(f"wrote {args.json}")
     return 0

@@ -5,11 +5,11 @@ trial lines, every field but the wall-clock ones (`simhost.experiments.recheck`)
 from __future__ import annotations
 
 import argparse
-import json
 import shutil
 import tempfile
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import UsageError
 from simhost.experiments.recheck import COMMANDS, recheck
 
@@ -52,6 +52,5 @@ def run(args: argparse.Namespace) -> int:
         if args.keep is None:
             shutil.rmtree(scratch, ignore_errors=True)
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps([c.to_dict() for c in checks], indent=1))
+        write_json(args.json, [c.to_dict() for c in checks])
     return 0 if all(c.ok for c in checks) else 1

@@ -13,6 +13,7 @@ import json
 from contextlib import ExitStack
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.recording import read_recording
 from protocol.replay import format_report, replay
 from protocol.robot_link import RobotLink, RobotLinkSettings
@@ -50,7 +51,6 @@ def run(args: argparse.Namespace) -> int:
         report = replay(recording, link, args.frames, source=str(args.recording))
     print(format_report(report))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(report.as_dict(), indent=1))
+        write_json(args.json, report.as_dict())
         print(f"wrote {args.json}")
     return 0 if report.ok else 1

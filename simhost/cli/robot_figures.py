@@ -6,10 +6,10 @@ machine or its load."""
 from __future__ import annotations
 
 import argparse
-import json
 from dataclasses import asdict
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.measurement import machine_info
 from simhost.world.drive_figures import PAPER_TABLE_1, figures_table, measure_chassis
 from simhost.world.freight import physical_top_speeds
@@ -43,9 +43,6 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         out = {"figures": [asdict(f) for f in figures], "paper_table_1": PAPER_TABLE_1,
                "no_slip_bound": {"top_speed": v, "turn_rate": w}, "machine": machine_info()}
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.json.with_suffix(args.json.suffix + ".tmp")
-        tmp.write_text(json.dumps(out, indent=1))
-        tmp.replace(args.json)
+        write_json(args.json, out)
         print(f"wrote {args.json}")
     return 0

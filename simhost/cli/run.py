@@ -4,7 +4,6 @@ Zenoh on loopback; one episode of up to 20 trials in lockstep; a table, JSON and
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import platform
 import time
@@ -13,6 +12,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import UsageError
 from protocol.robot_link import RobotLink, RobotLinkSettings
 from protocol.transport import ZenohSettings, free_tcp_endpoint
@@ -198,7 +198,7 @@ def _write_results(args: argparse.Namespace, episode, scene, plan: EpisodePlan, 
         "image_size": args.size,
         "machine": {"platform": platform.platform(), "python": platform.python_version()},
     }
-    (args.out / "results.json").write_text(json.dumps(summary, indent=1))
+    write_json(args.out / "results.json", summary)
     plot_trials(scene, records, args.out / "trials.png",
                 title=f"{episode.episode_id} ({args.motor}, {args.variant}): {len(records)} trials",
                 robot_height=robot_height)

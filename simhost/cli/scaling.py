@@ -6,9 +6,9 @@ markdown table (docs/scaling.md shows one); `--json PATH` writes the cells."""
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import UsageError
 from simhost.perf.scaling import SUBSET, format_scaling, run_scaling
 
@@ -37,7 +37,6 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"scaling: {exc}") from None
     print(format_scaling(results))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results, indent=1))
+        write_json(args.json, results)
         print(f"wrote {args.json}")
     return 0 if results["identical"] else 1

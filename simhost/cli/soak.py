@@ -11,9 +11,9 @@ over time. The hour-long run of `docs/long-runs.md`:
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import UsageError
 from simhost.cli.options import (add_agent_option, add_camera_options, add_chassis_option, add_frames_option,
                                  add_motor_option, add_out_option, add_robot_id_option, add_task_option,
@@ -63,9 +63,7 @@ def run(args: argparse.Namespace) -> int:
         if path is not None:
             path.parent.mkdir(parents=True, exist_ok=True)
     if args.json:
-        tmp = args.json.with_suffix(".tmp")
-        tmp.write_text(json.dumps(result, indent=1))
-        tmp.replace(args.json)
+        write_json(args.json, result)
         if not args.quiet:
             print(f"wrote {args.json}")
     if args.plot:

@@ -10,6 +10,7 @@ import argparse
 import json
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import add_renamed_option
 from protocol.helpers.measurement import machine_info
 from simhost.cli.options import (add_camera_options, add_chassis_option, add_motor_option, add_task_option, body_from,
@@ -46,7 +47,6 @@ def run(args: argparse.Namespace) -> int:
     results["machine"]["load_average_after"] = machine_info()["load_average"]
     print(format_speed(results, before))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results, indent=1))
+        write_json(args.json, results)
         print(f"wrote {args.json}")
     return 0

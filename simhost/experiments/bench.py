@@ -5,10 +5,10 @@ what its results directory says of failures and time."""
 from __future__ import annotations
 
 import itertools
-import json
 from collections import Counter
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json, write_text
 from protocol.helpers.cli_errors import UsageError
 from simhost.experiments.results_log import read_failures, read_paths, read_sessions
 from simhost.experiments.runner import RunStats
@@ -59,16 +59,15 @@ def write_bench_outputs(out: Path, lines: list[dict], paper_path: Path | None, j
     paper = load_paper(paper_path)
     summary = bench_summary(lines)
     trials = learning_trials(lines)
-    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    write_json(out / "summary.json", summary)
     if json_path is not None:
-        json_path.parent.mkdir(parents=True, exist_ok=True)
-        json_path.write_text(json.dumps(summary, indent=1))
+        write_json(json_path, summary)
     episodes = episode_summaries(lines)
     by_trial = trial_summary(episodes, seed=0)
-    (out / "summary.md").write_text(markdown_tables(summary, paper, trials, by_trial))
-    (out / "summary.csv").write_text(csv_table(summary, paper))
-    (out / "by_trial.json").write_text(json.dumps(trial_summary_json(by_trial), indent=1))
-    (out / "learning_trials.json").write_text(json.dumps(trials, indent=1))
+    write_text(out / "summary.md", markdown_tables(summary, paper, trials, by_trial))
+    write_text(out / "summary.csv", csv_table(summary, paper))
+    write_json(out / "by_trial.json", trial_summary_json(by_trial))
+    write_json(out / "learning_trials.json", trials)
     figures = out / "figures"
     plot_fig3(episodes, figures / "fig3_variants.png", title="SR, SPL and collisions per variant")
     plot_learning_trials(trials, figures / "figS1_learning_trials.png",

@@ -23,6 +23,7 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_text
 from simhost.experiments.migration import migrate_line
 
 WALL_CLOCK = frozenset({"wall_s"})  # [s] fields that measure the machine, not the model
@@ -153,7 +154,7 @@ def recheck(root: Path, directory: str, out: Path, n: int = 1, workers: int = 1,
     keys = cheapest_keys(lines, n)
     out.mkdir(parents=True, exist_ok=False)
     kept = [line for line in lines if line["key"] not in keys]
-    (out / "trials.jsonl").write_text("".join(json.dumps(line, sort_keys=True) + "\n" for line in kept))
+    write_text(out / "trials.jsonl", "".join(json.dumps(line, sort_keys=True) + "\n" for line in kept))
     command = COMMANDS[directory]
     started = time.monotonic()
     done = subprocess.run([python, "-m", "simhost", *command, "--out", str(out), "--workers", str(workers)],

@@ -23,6 +23,7 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json, write_text
 from protocol.helpers.cli_errors import UsageError
 from simhost.experiments.jobs import JobResult
 from simhost.experiments.migration import migrate_line, migrate_run
@@ -55,7 +56,7 @@ class ResultsLog:
                     f"{self.out}: holds results of a run with other settings ({', '.join(changed)} differ);"
                     f" use another --out, or delete the directory to start again")
         else:
-            run_path.write_text(json.dumps(settings, indent=1, sort_keys=True))
+            write_json(run_path, settings, sort_keys=True)
         self.finished = self._load()
 
     def _load(self) -> set[str]:
@@ -80,9 +81,7 @@ class ResultsLog:
             log.warning("%s: dropping %d unreadable and %d lines of unfinished jobs; those jobs rerun",
                         self.trials_path, bad, dropped)
             kept = [raw for k in groups if k in complete for raw in groups[k]]
-            tmp = self.trials_path.with_suffix(".tmp")
-            tmp.write_text("".join(r + "\n" for r in kept))
-            os.replace(tmp, self.trials_path)
+            write_text(self.trials_path, "".join(r + "\n" for r in kept))
         return complete
 
     @staticmethod
@@ -97,9 +96,7 @@ class ResultsLog:
         """Append a finished job (its paths first, so a job in trials.jsonl has its paths)."""
         if result.paths is not None:
             path = self.out / "paths" / f"{_safe_name(result.key)}.json"
-            tmp = path.with_suffix(".tmp")
-            tmp.write_text(json.dumps({"key": result.key, **result.paths}))
-            os.replace(tmp, path)
+            write_json(path, {"key": result.key, **result.paths}, indent=None)
         self._append(self.trials_path, [{**line, "trials_in_job": len(result.lines)} for line in result.lines])
         self.finished.add(result.key)
 

@@ -20,12 +20,12 @@ none of them meets the geodesic condition, the distance rule alone chooses among
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 from dataclasses import replace
 
+from protocol.helpers.atomic_files import write_json, write_text
 from simhost.experiments.jobs import NOISE_FIELDS, EpisodeJob, job_from_episode, sweep_runs
 from simhost.experiments.results_log import read_lines, read_run
 from simhost.experiments.summary import sweep_csv, sweep_markdown, sweep_summary
@@ -121,8 +121,8 @@ def write_sweep_outputs(out: Path, lines: list[dict], title: str) -> list[dict]:
     from simhost.experiments.figures import plot_sweep
 
     rows = sweep_summary(lines)
-    (out / "sweep.json").write_text(json.dumps(rows, indent=1))
-    (out / "sweep.md").write_text(sweep_markdown(rows))
-    (out / "sweep.csv").write_text(sweep_csv(rows))
+    write_json(out / "sweep.json", rows)
+    write_text(out / "sweep.md", sweep_markdown(rows))
+    write_text(out / "sweep.csv", sweep_csv(rows))
     plot_sweep(rows, out / "figures" / "fig5_sweep.png", title=title)
     return rows

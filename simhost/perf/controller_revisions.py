@@ -28,6 +28,7 @@ import tempfile
 from io import BytesIO
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.measurement import machine_info
 
 REPO = Path(__file__).resolve().parents[2]
@@ -140,8 +141,7 @@ def main(argv: list[str] | None = None) -> int:
                                     "rounds": {s: [r[key] for r in v] for s, v in vision_rounds.items()}}
         print(f"vision alone {key:16} {b:8.1f} → {a:8.1f} µs  ratio {a / b:.3f}")
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(result, indent=1))
+        write_json(args.json, result)
     return 0
 
 

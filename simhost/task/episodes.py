@@ -28,13 +28,13 @@ import gzip
 import json
 import math
 import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from protocol.angles import wrap_angle
+from protocol.helpers.atomic_files import write_atomic
 from protocol.motors import MOTORS
 
 SCHEMA = "mbcx-pointnav"
@@ -183,14 +183,7 @@ def write_dataset(path: str | os.PathLike, episodes: Sequence[Episode]) -> None:
     data = dataset_bytes(episodes)
     if path.name.endswith(".gz"):
         data = gzip.compress(data, mtime=0)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, data)
 
 
 def read_dataset(path: str | os.PathLike) -> list[Episode]:

@@ -45,6 +45,7 @@ from pathlib import Path
 import msgpack
 import zenoh
 
+from protocol.helpers.atomic_files import write_json
 from protocol.keys import Keys
 from protocol.transport import ZenohSettings, declare_alive, open_session
 
@@ -310,7 +311,7 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(sig, lambda *_: stop.set())
     counts = relay.run(stop)
     if args.stats is not None:
-        args.stats.write_text(json.dumps(asdict(counts), indent=1))
+        write_json(args.stats, asdict(counts))
     return 0
 
 

@@ -17,7 +17,6 @@ endpoint to connect to is given beside them (`--connect`, `ZenohSettings.connect
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import os
 import signal
@@ -31,6 +30,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import OneLineParser, add_debug_option, run_main
 from protocol.transport import ZenohSettings, check_endpoint, open_session
 from simhost.transport.launch import module_process
@@ -73,14 +73,7 @@ def client_config(reconnect_ms: int = RECONNECT_MS, lease_ms: int = LEASE_MS) ->
 def write_config(path: Path, config: dict) -> Path:
     """Write a Zenoh config file atomically (temp file + rename); returns `path`."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(config, f, indent=1)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_json(path, config)
     return path
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from foxglove import layouts as L
 
+from protocol.helpers.atomic_files import write_text
 from protocol.helpers.cli_errors import add_renamed_option
 from protocol.liveview.channels import BASE_LINK
 
@@ -80,10 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=DEFAULT_OUT)
     add_renamed_option(p, "--robot-id", "--robot", default="robot0")
     args = p.parse_args(argv)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(".tmp")
-    tmp.write_text(layout_json(args.robot_id), encoding="utf-8")
-    tmp.replace(args.out)  # atomic
+    write_text(args.out, layout_json(args.robot_id))
     print(f"wrote {args.out}")
     return 0
 

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from protocol.helpers.atomic_files import write_json
 from simhost.world.scene_model import Box, Cylinder, Scene, Solid, Texture
 
 
@@ -66,8 +67,8 @@ def scene_to_json(scene: Scene) -> dict[str, Any]:
 
 
 def save_scene_json(scene: Scene, path: str | Path) -> None:
-    """Write `scene_to_json(scene)` to `path` (indented, UTF-8)."""
-    Path(path).write_text(json.dumps(scene_to_json(scene), indent=1), encoding="utf-8")
+    """Write `scene_to_json(scene)` to `path` (indented, UTF-8, atomically)."""
+    write_json(path, scene_to_json(scene))
 
 
 def _check_keys(d: Any, allowed: set[str], where: str) -> dict[str, Any]:

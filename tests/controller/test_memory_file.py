@@ -8,6 +8,7 @@ import pytest
 from controller import memory_store
 from controller.agent import Agent, Observation
 from controller.settings import AgentSettings
+from protocol.helpers.atomic_files import write_atomic
 from tests.controller.images import structured_image
 
 PI = np.pi
@@ -136,7 +137,7 @@ def test_foreign_format_and_version(tmp_path):
     arrays, meta = memory_store.unpack(data)
     assert np.array_equal(arrays["w"], np.ones(3)) and meta == {"settings": {}}
     path = tmp_path / "other.mbcx"
-    memory_store.write_atomic(path, data)
+    write_atomic(path, data)
     with pytest.raises(ValueError, match="settings.n_pn: expected 1089, got None"):
         Agent(SETTINGS).load_memory(path)
 

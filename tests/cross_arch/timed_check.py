@@ -25,6 +25,7 @@ import sys
 import time
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.measurement import machine_info
 from tests.cross_arch.arm64_env import TOOLS, cache_dir, key, pins
 from tests.cross_arch.compare import REPO, head_commit
@@ -34,12 +35,6 @@ DEFAULT_RESULTS = REPO / "docs" / "results-data" / "cross_arch"
 
 def tools_present() -> bool:
     return all(shutil.which(t) or shutil.which(t, path="/usr/sbin:/sbin:/usr/bin") for t in TOOLS)
-
-
-def write_json(path: Path, data: dict) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1) + "\n")
-    tmp.replace(path)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -74,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     timings_path = args.results / "timings.json"
     timings = json.loads(timings_path.read_text()) if timings_path.exists() else {}
     timings[args.state] = entry
-    write_json(timings_path, timings)
+    write_json(timings_path, timings, newline=True)
     print(f"{args.state}: make test-arm64 {entry['wall_s']:.0f} s, exit {done.returncode}: {entry['pytest']}")
     if done.returncode != 0:
         print(done.stdout[-4000:], done.stderr[-2000:], sep="\n", file=sys.stderr)
