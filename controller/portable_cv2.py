@@ -39,6 +39,7 @@ input shape (index and weight tables) and applied per frame.
 from __future__ import annotations
 
 import math
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -102,6 +103,38 @@ def _clamp_x(first: np.ndarray, frac: np.ndarray, n_in: int) -> tuple[np.ndarray
     right = first >= n_in - 1
     frac[right], first[right] = 0, n_in - 1
     return first, np.minimum(first + 1, n_in - 1), frac
+
+
+class _BilinearTaps(NamedTuple):
+    """Float32 bilinear taps: across = S[:, x0]·a0 + S[:, x1]·a1, then out = across[y0]·b0 + across[y1]·b1,
+    each product and sum rounded to float32 (OpenCV's own float code)."""
+
+    x0: np.ndarray
+    x1: np.ndarray
+    a0: np.ndarray
+    a1: np.ndarray
+    y0: np.ndarray
+    y1: np.ndarray
+    b0: np.ndarray
+    b1: np.ndarray
+
+    def apply(self, image: np.ndarray) -> np.ndarray:
+        across = image[:, self.x0] * self.a0 + image[:, self.x1] * self.a1
+        return across[self.y0] * self.b0 + across[self.y1] * self.b1
+
+
+def _bilinear_taps(shape: tuple[int, int], size: tuple[int, int],
+                   fraction: Callable[[int, int], tuple[np.ndarray, np.ndarray]]) -> _BilinearTaps:
+    """The taps of a float32 bilinear resize of ``shape`` to ``size`` with the sample points of
+    ``fraction`` (`_opencv_fraction`, `_opencv_area_fraction`): columns by OpenCV's edge rule
+    (`_clamp_x`), rows clamped with their fraction kept."""
+    h, w = shape
+    out_h, out_w = size
+    first, frac = fraction(w, out_w)
+    x0, x1, fx = _clamp_x(first, frac, w)
+    first, fy = fraction(h, out_h)
+    return _BilinearTaps(x0, x1, F32(1) - fx, fx, np.clip(first, 0, h - 1), np.clip(first + 1, 0, h - 1),
+                         (F32(1) - fy)[:, None], fy[:, None])
 
 
 def _halving(h: int, w: int, size: tuple[int, int]) -> bool:
@@ -186,12 +219,7 @@ class LinearF32:
             self._mode = "halve"
         elif h == 1 or w == 1:  # IPP declines: OpenCV's own code
             self._mode = "opencv"
-            first, frac = _opencv_fraction(w, out_w)
-            self._x0, self._x1, fx = _clamp_x(first, frac, w)
-            self._a0, self._a1 = F32(1) - fx, fx
-            first, fy = _opencv_fraction(h, out_h)
-            self._y0, self._y1 = np.clip(first, 0, h - 1), np.clip(first + 1, 0, h - 1)
-            self._b0, self._b1 = (F32(1) - fy)[:, None], fy[:, None]
+            self._taps = _bilinear_taps(shape, size, _opencv_fraction)
         else:  # IPP, replicated borders
             self._mode = "ipp"
             first, self._tx = _ipp_fraction(w, out_w)
@@ -211,8 +239,7 @@ class LinearF32:
         if self._mode == "halve":
             return _area_fast_f32(image, 2, 2)
         if self._mode == "opencv":
-            across = image[:, self._x0] * self._a0 + image[:, self._x1] * self._a1
-            return across[self._y0] * self._b0 + across[self._y1] * self._b1
+            return self._taps.apply(image)
         read = image[self._rows]
         p, q = read[:, self._x0], read[:, self._x1]
         across = fma32(q - p, self._tx_rows, p)
@@ -268,12 +295,7 @@ class AreaF32:
             self._y_w = self._y_weight[:, :, None]
         else:  # growing in some direction: OpenCV's bilinear with area weights
             self._mode = "bilinear"
-            first, frac = _opencv_area_fraction(w, out_w)
-            self._x0, self._x1, fx = _clamp_x(first, frac, w)
-            self._a0, self._a1 = F32(1) - fx, fx
-            first, fy = _opencv_area_fraction(h, out_h)
-            self._y0, self._y1 = np.clip(first, 0, h - 1), np.clip(first + 1, 0, h - 1)
-            self._b0, self._b1 = (F32(1) - fy)[:, None], fy[:, None]
+            self._taps = _bilinear_taps(shape, size, _opencv_area_fraction)
 
     def __call__(self, image: np.ndarray) -> np.ndarray:
         """image: (h, w) float32 → (rows, columns) float32."""
@@ -282,8 +304,7 @@ class AreaF32:
         if self._mode == "fast":
             return _area_fast_f32(image, *self._k)
         if self._mode == "bilinear":
-            across = image[:, self._x0] * self._a0 + image[:, self._x1] * self._a1
-            return across[self._y0] * self._b0 + across[self._y1] * self._b1
+            return self._taps.apply(image)
         # horizontal: buf[d] = 0 + S·α (first tap) + S·α (next) + ..., each step rounded
         products = np.take(image, self._x_flat, axis=1).reshape(self._x_shape) * self._x_weight
         across = np.zeros(products.shape[:2], F32)
