@@ -164,8 +164,12 @@ class AgentSettings:
                               ("learning_events", LEARNING_EVENTS),
                               ("escape_end_side", ESCAPE_END_SIDES),
                               ("tangent_formula", TANGENT_FORMULAS)):
-            if getattr(self, name) is not None:
-                _check_choice(name, getattr(self, name), choices)
+            value = getattr(self, name)
+            if isinstance(value, str) and (name, value) in LEGACY_VALUES:
+                raise ValueError(f"{name}: {value!r} is the legacy spelling of {LEGACY_VALUES[name, value]!r}"
+                                 f" (from_mapping reads it); expected one of {list(choices)}")
+            if value is not None:
+                _check_choice(name, value, choices)
         for name in ("glancing_escape", "depress_before_read", "compass_float32", "history_padding",
                      "phi_during_escape", "phi_goal_behind_flip"):
             if getattr(self, name) is not None:

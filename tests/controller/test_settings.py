@@ -1,6 +1,6 @@
 import pytest
 
-from controller.settings import AgentSettings
+from controller.settings import LEGACY_VALUES, AgentSettings
 from protocol.motors import motor_kind, motor_names
 
 
@@ -114,6 +114,17 @@ def test_bad_values_name_the_field(mapping, pattern):
 def test_direct_construction_is_validated_too():
     with pytest.raises(ValueError, match="variant"):
         AgentSettings(variant="OL")
+
+
+@pytest.mark.parametrize("name, legacy", sorted(LEGACY_VALUES))
+def test_legacy_value_built_directly_is_refused_naming_the_new_one(name, legacy):
+    today = LEGACY_VALUES[name, legacy]
+    assert getattr(AgentSettings.from_mapping({name: legacy}), name) == today  # the mapping translates
+    with pytest.raises(ValueError) as caught:
+        AgentSettings(**{name: legacy})  # built directly: refused, not silently another rule
+    message = str(caught.value)
+    assert "\n" not in message and message.startswith(f"{name}: {legacy!r}")
+    assert repr(today) in message and "expected one of" in message
 
 
 def test_bad_motor_is_named():
