@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import ipaddress
 import json
+import os
+import re
 import socket
 import threading
 import time
@@ -80,7 +82,7 @@ def free_tcp_endpoint() -> str:
 
 def make_config(settings: ZenohSettings) -> zenoh.Config:
     """A Zenoh config with scouting and gossip off and only the given endpoints."""
-    config = zenoh.Config.from_file(settings.config_file) if settings.config_file else zenoh.Config()
+    config = read_config_file(settings.config_file) if settings.config_file else zenoh.Config()
     if not settings.config_file:
         config.insert_json5("mode", json.dumps(settings.mode))
         config.insert_json5("scouting/multicast/enabled", "false")
@@ -98,18 +100,29 @@ def make_config(settings: ZenohSettings) -> zenoh.Config:
     return config
 
 
+def read_config_file(path: str) -> zenoh.Config:
+    """A Zenoh config file as zenoh reads it; a `UsageError` naming the file and zenoh's complaint."""
+    if not os.path.isfile(path):
+        raise UsageError(f"{path}: no such Zenoh config file: check the path")
+    try:
+        return zenoh.Config.from_file(path)
+    except zenoh.ZError as exc:  # zenoh's message ends with the Rust source line: not the user's concern
+        why = re.sub(r"\s+at \S+\.rs:\d+\.?", "", " ".join(str(exc).split())) or type(exc).__name__
+        raise UsageError(f"{path}: not a Zenoh config zenoh can read ({why})") from None
+
+
 def check_file_config(config: zenoh.Config, source: str, allow_remote: bool = False) -> None:
     """Refuse a config file that would talk to the network unless `allow_remote` (deployments).
 
     Zenoh's defaults for keys a file leaves out are network-facing (multicast scouting and gossip
     on, a peer listening on every interface), so without `allow_remote` a file must switch both
-    scouting kinds off explicitly and keep every endpoint on loopback. ValueError names the key.
+    scouting kinds off explicitly and keep every endpoint on loopback. A UsageError names the key.
     """
     if allow_remote:
         return
     for key in ("scouting/multicast/enabled", "scouting/gossip/enabled"):
         if json.loads(config.get_json(key)) is not False:
-            raise ValueError(
+            raise UsageError(
                 f"{source}: {key}: expected false (Zenoh's default is on); set it, or pass allow_remote"
                 " (--allow-remote) for a deployment that must scout the network"
             )
@@ -122,7 +135,7 @@ def check_file_config(config: zenoh.Config, source: str, allow_remote: bool = Fa
             try:
                 check_endpoint(endpoint)
             except ValueError as exc:
-                raise ValueError(f"{source}: {key}: {exc}") from None
+                raise UsageError(f"{source}: {key}: {exc}") from None
 
 
 class AddressError(UsageError):

@@ -14,16 +14,19 @@ into one line on stderr, `<prog>: <what is wrong and what to do>`, and exit stat
 exception is a bug and propagates with its traceback. `MBCX_DEBUG=1` in the environment, or
 `--debug` anywhere on the command line, shows the traceback of the ordinary mistakes too.
 An option that was renamed keeps its old spelling for a while (`add_renamed_option`): it works,
-and says once on stderr what to write instead.
+and says once on stderr what to write instead. A JSON file a command reads goes through
+`read_json_file` / `read_json_lines`, whose `UsageError` names the file and what is wrong with it.
 Lives in `protocol` because every side's command uses it (imports flow controller → protocol ← simhost).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
-from typing import Callable, NoReturn, Sequence
+from pathlib import Path
+from typing import Any, Callable, NoReturn, Sequence
 
 DEBUG_ENV = "MBCX_DEBUG"
 DEBUG_FLAG = "--debug"
@@ -79,6 +82,44 @@ def one_line(exc: BaseException) -> str | None:
     if isinstance(exc, (FileNotFoundError, IsADirectoryError, NotADirectoryError, PermissionError)) and exc.filename:
         return f"{exc.filename}: {exc.strerror or type(exc).__name__}: check the path"
     return None
+
+
+def read_json_file(path: str | os.PathLike[str], expected: type | tuple[type, ...] = dict, hint: str = "") -> Any:
+    """The JSON document in the file `path`, of type `expected`; a `UsageError` naming the file and
+    what is wrong with it otherwise (`hint`: what to do, e.g. "delete the directory to start again").
+    A missing or unreadable file stays an `OSError` (which `run_main` names too)."""
+    raw = Path(path).read_bytes()
+    tail = f"; {hint}" if hint else ""
+    try:
+        doc = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UsageError(f"{path}: not a JSON file ({exc}){tail}") from None
+    if not isinstance(doc, expected):
+        names = " or ".join(_JSON_NAMES.get(t, t.__name__) for t in (expected if isinstance(expected, tuple) else (expected,)))
+        raise UsageError(f"{path}: expected a JSON {names}, got {_JSON_NAMES.get(type(doc), type(doc).__name__)}{tail}")
+    return doc
+
+
+def read_json_lines(path: str | os.PathLike[str], hint: str = "") -> list[dict]:
+    """The JSON objects of a JSON-lines file (blank lines skipped); a `UsageError` naming the file
+    and the first line that is not one."""
+    tail = f"; {hint}" if hint else ""
+    out = []
+    for n, raw in enumerate(Path(path).read_bytes().splitlines(), start=1):
+        if not raw.strip():
+            continue
+        try:
+            line = json.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise UsageError(f"{path}: line {n}: not JSON ({exc}){tail}") from None
+        if not isinstance(line, dict):
+            raise UsageError(f"{path}: line {n}: expected a JSON object, got {_JSON_NAMES.get(type(line), type(line).__name__)}{tail}")
+        out.append(line)
+    return out
+
+
+_JSON_NAMES = {dict: "object", list: "array", str: "string", int: "number", float: "number", bool: "boolean",
+               type(None): "null"}
 
 
 def run_main(prog: str, main: Callable[[list[str]], int | None], argv: Sequence[str] | None = None) -> int:

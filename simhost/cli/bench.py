@@ -24,6 +24,7 @@ from simhost.cli.options import (add_agent_option, add_frames_option, add_motor_
                                  add_trials_option, body_from, motors_from, positive_int, renderer_from, task_from)
 from simhost.experiments.bench import select_episodes, session_line, unfinished, write_bench_outputs
 from simhost.experiments.jobs import RUN_OWNED_SETTINGS, bench_runs, job_from_episode
+from simhost.experiments.summary import load_paper
 from simhost.experiments.results_log import ResultsLog, read_lines
 from simhost.experiments.runner import run_pending
 
@@ -64,6 +65,7 @@ def run(args: argparse.Namespace) -> int:
         frames = QUICK["frames"] if frames is None else frames
         trials = QUICK["trials"] if trials is None else trials
     trials = trials or TRIALS
+    load_paper(args.paper)  # a bad --paper file is told now, not after the run
     episodes = select_episodes(motors_from(args), args.episodes, limit, args.per_scene)
     if not episodes:
         raise UsageError("bench: no episodes selected")

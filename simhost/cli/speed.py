@@ -7,11 +7,10 @@ run's figures beside these (before/after). The old name `bench-speed` still runs
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 from protocol.helpers.atomic_files import write_json
-from protocol.helpers.cli_errors import add_renamed_option
+from protocol.helpers.cli_errors import add_renamed_option, read_json_file
 from protocol.helpers.measurement import machine_info
 from simhost.cli.options import (add_camera_options, add_chassis_option, add_motor_option, add_task_option, body_from,
                                  motors_from, positive_int, task_from)
@@ -39,7 +38,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    before = json.loads(args.compare.read_text()) if args.compare else None
+    before = read_json_file(args.compare) if args.compare else None
     motors = motors_from(args)
     results = run_speed(load_scene(args.scene), {m: body_from(args, m) for m in motors},
                         {m: task_from(args, m) for m in motors}, args.samples, machine=machine_info(),

@@ -24,11 +24,12 @@ from collections import defaultdict
 from pathlib import Path
 
 from protocol.helpers.atomic_files import write_json, write_text
-from protocol.helpers.cli_errors import UsageError
+from protocol.helpers.cli_errors import UsageError, read_json_file, read_json_lines
 from simhost.experiments.jobs import JobResult
 from simhost.experiments.migration import migrate_line, migrate_run
 
 log = logging.getLogger("simhost.experiments.results_log")
+RESTART_HINT = "use another --out, or delete the directory to start again"
 
 
 def _safe_name(key: str) -> str:
@@ -47,14 +48,14 @@ class ResultsLog:
         self.sessions_path = self.out / "sessions.jsonl"
         run_path = self.out / "run.json"
         if run_path.exists():
-            written = json.loads(run_path.read_text())
+            written = read_json_file(run_path, hint=RESTART_HINT)
             # in today's names; a field added since counts where the new settings have it
             previous = {k: v for k, v in migrate_run(written).items() if k in written or k in settings}
             if previous != settings:
                 changed = sorted(k for k in set(previous) | set(settings) if previous.get(k) != settings.get(k))
                 raise UsageError(
                     f"{self.out}: holds results of a run with other settings ({', '.join(changed)} differ);"
-                    f" use another --out, or delete the directory to start again")
+                    f" {RESTART_HINT}")
         else:
             write_json(run_path, settings, sort_keys=True)
         self.finished = self._load()
@@ -66,7 +67,7 @@ class ResultsLog:
         groups: dict[str, list[str]] = defaultdict(list)
         expected: dict[str, int] = {}
         bad = 0
-        for raw in self.trials_path.read_text().splitlines():
+        for raw in self.trials_path.read_bytes().decode("utf-8", errors="replace").splitlines():
             try:
                 line = json.loads(raw)
                 key, n = line["key"], int(line["trials_in_job"])
@@ -111,9 +112,7 @@ class ResultsLog:
 
 def _json_lines(path: Path) -> list[dict]:
     path = Path(path)
-    if not path.exists():
-        return []
-    return [json.loads(raw) for raw in path.read_text().splitlines() if raw.strip()]
+    return read_json_lines(path) if path.exists() else []
 
 
 def read_lines(path: Path) -> list[dict]:
@@ -121,13 +120,13 @@ def read_lines(path: Path) -> list[dict]:
     through ResultsLog first)."""
     path = Path(path)
     run_path = path.parent / "run.json"
-    run = json.loads(run_path.read_text()) if run_path.exists() else None
+    run = read_json_file(run_path) if run_path.exists() else None
     return [migrate_line(line, run) for line in _json_lines(path)]
 
 
 def read_run(out: Path) -> dict:
     """A results directory's run.json in today's names (FileNotFoundError when it has none)."""
-    return migrate_run(json.loads((Path(out) / "run.json").read_text()))
+    return migrate_run(read_json_file(Path(out) / "run.json"))
 
 
 def read_sessions(out: Path) -> list[dict]:
@@ -141,4 +140,4 @@ def read_failures(out: Path) -> list[dict]:
 def read_paths(out: Path, key: str) -> dict | None:
     """The stored paths of a job (`jobs.JobResult.paths`) in today's names, or None."""
     path = Path(out) / "paths" / f"{_safe_name(key)}.json"
-    return migrate_line(json.loads(path.read_text())) if path.exists() else None
+    return migrate_line(read_json_file(path)) if path.exists() else None

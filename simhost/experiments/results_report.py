@@ -306,6 +306,10 @@ def write_report(benches: list[Path], sweeps: list[Path], out: Path, figures: Pa
             raise ValueError(f"{kind} directories need different names, got {', '.join(map(str, dirs))}")
     if findings is not None and not findings.exists():
         raise ValueError(f"--findings {findings}: no such file")
+    try:
+        found = findings.read_text(encoding="utf-8").strip() if findings is not None else ""
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"--findings {findings}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     figures.mkdir(parents=True, exist_ok=True)
     paper = load_paper(paper_path)
     m = machine_info()
@@ -323,7 +327,7 @@ def write_report(benches: list[Path], sweeps: list[Path], out: Path, figures: Pa
     if conformance:
         md += conformance_section(conformance)
     if findings is not None:
-        md += ["## What we found", "", findings.read_text().strip(), ""]
+        md += ["## What we found", "", found, ""]
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(md).rstrip() + "\n")
     return figures

@@ -25,11 +25,11 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from collections import defaultdict
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from protocol.helpers.cli_errors import read_json_file
 from simhost.experiments.paired_tests import PairedComparison, paired_comparison
 from simhost.world.motors import sim_motor, sim_motor_names
 from simhost.task.episode_runner import learnt_position
@@ -253,7 +253,7 @@ def load_paper(path: Path | None) -> dict | None:
     path = Path(path) if path else DEFAULT_PAPER_RESULTS
     if not path.exists():
         return None
-    return json.loads(path.read_text())
+    return read_json_file(path)
 
 
 def _fmt(v, digits: int) -> str:

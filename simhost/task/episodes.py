@@ -28,6 +28,7 @@ import gzip
 import json
 import math
 import os
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -191,12 +192,18 @@ def read_dataset(path: str | os.PathLike) -> list[Episode]:
     path = Path(path)
     raw = path.read_bytes()
     if path.name.endswith(".gz"):
-        raw = gzip.decompress(raw)
+        try:
+            raw = gzip.decompress(raw)
+        except (OSError, EOFError, zlib.error) as exc:
+            raise ValueError(f"{path}: not a gzip file ({exc or type(exc).__name__})") from None
     try:
         doc = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"{path}: not a JSON document ({exc})") from exc
-    return episodes_from_document(doc)
+    try:
+        return episodes_from_document(doc)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
 
 
 def episodes_from_document(doc: Any) -> list[Episode]:

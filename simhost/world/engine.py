@@ -228,19 +228,23 @@ class World:
         if not path.exists():
             raise ValueError(f"scene.mesh_path: file not found: {mesh_path}")
         suffix = path.suffix.lower()
-        if suffix == ".urdf":
-            body = p.loadURDF(str(path), useFixedBase=True, physicsClientId=c)
-        elif suffix in MESH_SUFFIXES:
-            obj = path
-            if suffix != ".obj":
-                self._mesh_data = load_mesh(path)
-                obj = self._tex_dir / f"mesh_{hashlib.sha1(str(path.resolve()).encode()).hexdigest()[:12]}.obj"
-                save_obj(self._mesh_data, obj)
-            col = p.createCollisionShape(p.GEOM_MESH, fileName=str(obj), flags=p.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=c)
-            vis = p.createVisualShape(p.GEOM_MESH, fileName=str(obj), physicsClientId=c)
-            body = p.createMultiBody(0, col, vis, [0, 0, 0], physicsClientId=c)
-        else:
+        if suffix != ".urdf" and suffix not in MESH_SUFFIXES:
             raise ValueError(f"scene.mesh_path: expected a .urdf or a mesh file ({', '.join(MESH_SUFFIXES)}), got {mesh_path}")
+        try:  # pybullet says only "failed" (its reasons go to the C stdout): the file is named here
+            if suffix == ".urdf":
+                body = p.loadURDF(str(path), useFixedBase=True, physicsClientId=c)
+            else:
+                obj = path
+                if suffix != ".obj":
+                    self._mesh_data = load_mesh(path)
+                    obj = self._tex_dir / f"mesh_{hashlib.sha1(str(path.resolve()).encode()).hexdigest()[:12]}.obj"
+                    save_obj(self._mesh_data, obj)
+                col = p.createCollisionShape(p.GEOM_MESH, fileName=str(obj), flags=p.GEOM_FORCE_CONCAVE_TRIMESH,
+                                             physicsClientId=c)
+                vis = p.createVisualShape(p.GEOM_MESH, fileName=str(obj), physicsClientId=c)
+                body = p.createMultiBody(0, col, vis, [0, 0, 0], physicsClientId=c)
+        except p.error as exc:
+            raise ValueError(f"{mesh_path}: pybullet could not read it ({exc})") from None
         if body < 0:
             raise ValueError(f"scene.mesh_path: pybullet could not load {mesh_path}")
         self._bodies["mesh"] = body

@@ -174,16 +174,20 @@ def scene_from_json(source: dict[str, Any] | str | Path) -> Scene:
     Raises ValueError naming the bad field, e.g. "obstacles[2].radius: expected > 0, got -1".
     A relative mesh_path is resolved against the JSON file's directory.
     """
-    base: Path | None = None
     if isinstance(source, (str, Path)):
         path = Path(source)
         try:
             d = json.loads(path.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as e:
+        except (UnicodeDecodeError, json.JSONDecodeError) as e:
             raise ValueError(f"{path}: not valid JSON ({e})") from e
-        base = path.parent
-    else:
-        d = source
+        try:
+            return _scene_from_dict(d, path.parent)
+        except ValueError as e:
+            raise ValueError(f"{path}: {e}") from None
+    return _scene_from_dict(source, None)
+
+
+def _scene_from_dict(d: Any, base: Path | None) -> Scene:
     d = _check_keys(d, _SCENE_KEYS, "scene")
     if d.get("format", SCENE_FORMAT) != SCENE_FORMAT:
         raise ValueError(f"scene.format: expected {SCENE_FORMAT!r}, got {d.get('format')!r}")

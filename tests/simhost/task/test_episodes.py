@@ -226,7 +226,7 @@ def _doc(rooms_eps):
          r"episodes\[1\]\.episode_id: duplicate"),
         (lambda d: d["mbcx"].update(version=99), r"mbcx\.version"),
         (lambda d: d["mbcx"].update(schema="habitat"), r"mbcx\.schema"),
-        (lambda d: d.update(episodes={}), r"^episodes: expected a list"),
+        (lambda d: d.update(episodes={}), r"bad\.json: episodes: expected a list"),  # the file, then the field
     ],
 )
 def test_bad_fields_are_named(tmp_path, rooms_eps, mutate, field):
