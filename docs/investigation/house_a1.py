@@ -20,6 +20,7 @@ solids, and SR by start-goal distance.
 from __future__ import annotations
 
 import argparse
+import sys
 import dataclasses
 import json
 import math
@@ -29,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from protocol.helpers.atomic_files import write_json
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from simhost.experiments.jobs import RunSpec, job_from_episode
 from simhost.experiments.results_log import ResultsLog, read_lines
 from simhost.experiments.runner import run_pending
@@ -112,7 +114,7 @@ def draw_houses(scene_ids: list[str], work: Path, path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--set", type=_override, action="append", default=[], metavar="NAME=JSON")
     p.add_argument("--standard", action="store_true", help="the committed set, simhost/data/val_velocity_house.json")
     p.add_argument("--workers", type=int, default=2)
@@ -177,4 +179,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_main("docs/investigation/house_a1.py", main))

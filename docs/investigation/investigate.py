@@ -43,6 +43,7 @@ from controller.mushroom_body import MushroomBody, draw_connectivity
 from controller.settings import AgentSettings
 from controller.vision import Vision
 from protocol.helpers.atomic_files import write_json
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from protocol.messages import Command, EpisodeStart
 from simhost.task.datasets import standard_dataset
 from simhost.task.trial import TrialSpec, run_trial
@@ -733,8 +734,8 @@ def tables(out: Path) -> str:
 
 # ------------------------------------------------------------------ CLI
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python docs/investigation/investigate.py", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = OneLineParser(prog="python docs/investigation/investigate.py", description=__doc__,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
     v = sub.add_parser("views"); v.add_argument("--out", type=Path, required=True)
     v.add_argument("--positions", type=int, default=6, help="positions per scene")
@@ -783,4 +784,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("docs/investigation/investigate.py", main))

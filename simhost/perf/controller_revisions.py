@@ -29,6 +29,7 @@ from io import BytesIO
 from pathlib import Path
 
 from protocol.helpers.atomic_files import write_json
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from protocol.helpers.measurement import machine_info
 
 REPO = Path(__file__).resolve().parents[2]
@@ -93,8 +94,8 @@ def median_of(rounds: list[dict], key: str) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m simhost.perf.controller_revisions", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m simhost.perf.controller_revisions", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--before", required=True, help="git revision")
     p.add_argument("--after", default=None, help="git revision (default: the working tree)")
     p.add_argument("--rounds", type=int, default=4)
@@ -146,4 +147,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("simhost.perf.controller_revisions", main))

@@ -46,6 +46,7 @@ import msgpack
 import zenoh
 
 from protocol.helpers.atomic_files import write_json
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from protocol.keys import Keys
 from protocol.transport import ZenohSettings, declare_alive, open_session
 
@@ -280,8 +281,8 @@ class ChaosRelay:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m simhost.transport.chaos_relay", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m simhost.transport.chaos_relay", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--listen", required=True, help="endpoint the body connects to")
     p.add_argument("--connect", required=True, help="the controller's endpoint")
     p.add_argument("--body-robot", default="A")
@@ -316,4 +317,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("simhost.transport.chaos_relay", main))

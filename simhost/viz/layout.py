@@ -17,7 +17,7 @@ from pathlib import Path
 from foxglove import layouts as L
 
 from protocol.helpers.atomic_files import write_text
-from protocol.helpers.cli_errors import add_renamed_option
+from protocol.helpers.cli_errors import OneLineParser, add_renamed_option, run_main
 from protocol.liveview.channels import BASE_LINK
 
 DEFAULT_OUT = Path("docs/foxglove/layout.json")
@@ -76,8 +76,8 @@ def layout_json(robot_id: str = "robot0") -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m simhost.viz.layout", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m simhost.viz.layout", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, default=DEFAULT_OUT)
     add_renamed_option(p, "--robot-id", "--robot", default="robot0")
     args = p.parse_args(argv)
@@ -87,4 +87,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("simhost.viz.layout", main))

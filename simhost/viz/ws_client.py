@@ -17,6 +17,8 @@ import time
 
 from websockets.sync.client import connect
 
+from protocol.helpers.cli_errors import OneLineParser, run_main
+
 SUBPROTOCOL = "foxglove.sdk.v1"
 MESSAGE_DATA = 0x01  # binary opcode: u8 op, u32 subscription id, u64 log time [ns], payload
 
@@ -78,8 +80,8 @@ class FoxgloveClient:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m simhost.viz.ws_client", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m simhost.viz.ws_client", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("url")
     p.add_argument("--seconds", type=float, default=30.0)
     args = p.parse_args(argv)
@@ -94,4 +96,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("simhost.viz.ws_client", main))

@@ -8,12 +8,13 @@ agreement.
 
 from __future__ import annotations
 
-import argparse
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from simhost.world.engine import World, WorldSettings
 from simhost.world.occupancy import RobotShape, inflate, occupancy_for_robot
 from simhost.world.discrete_robot import DiscreteSettings
@@ -98,7 +99,7 @@ def side_by_side(scenes: list[Scene], path: Path, size: int = 128, seed: int = 0
 def main(argv: list[str] | None = None) -> int:
     from simhost.world.scene_sets import validation_scene, validation_scene_seeds
 
-    p = argparse.ArgumentParser(description=__doc__)
+    p = OneLineParser(description=__doc__)
     p.add_argument("--out", type=Path, default=Path("docs/figures/gl_vs_tiny.png"))
     p.add_argument("--poses", type=int, default=20, help="poses per validation scene")
     args = p.parse_args(argv)
@@ -114,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_main("simhost.world.camera_agreement", main))
 
 
 __all__ = ["CameraPose", "sample_poses", "segmentation_agreement", "side_by_side"]

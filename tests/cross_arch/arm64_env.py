@@ -31,6 +31,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from protocol.helpers.cli_errors import OneLineParser, run_main
+
 SUITE = "bookworm"  # Debian 12: its python3.11 is the controller's Python 3.11
 PYTHON = "usr/bin/python3.11"
 # the controller's dependencies (pyproject.toml) and what its tests need, pinned to this environment
@@ -194,8 +196,8 @@ def ensure(log=print) -> Arm64Env:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tests.cross_arch.arm64_env", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m tests.cross_arch.arm64_env", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--check", action="store_true", help="run a line of Python in it")
     args = p.parse_args(argv)
     try:
@@ -212,4 +214,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("tests.cross_arch.arm64_env", main))

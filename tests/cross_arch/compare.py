@@ -42,6 +42,7 @@ from io import BytesIO
 from pathlib import Path
 
 from controller.profiles import PROFILES
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from protocol.motors import motor_names
 from tests.cross_arch.arm64_env import Arm64Env, ensure
 from tests.cross_arch.trace import log_of_recording, write_log
@@ -318,8 +319,8 @@ def format_cores(result: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tests.cross_arch.compare", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m tests.cross_arch.compare", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, required=True, help="working folder (recordings, traces)")
     p.add_argument("--json", type=Path, default=None, help="write the table here")
     p.add_argument("--frames", type=int, default=100, help="frames per trial at most (2 trials)")
@@ -345,4 +346,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("tests.cross_arch.compare", main))

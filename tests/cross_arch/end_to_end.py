@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Iterator
 
 from protocol.codec import decode
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from protocol.messages import EpisodeStart
 from protocol.recording import read_recording
 from protocol.replay import plan
@@ -165,8 +166,8 @@ def format_report(report: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tests.cross_arch.end_to_end", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m tests.cross_arch.end_to_end", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--json", type=Path, default=None)
     p.add_argument("--motor", choices=("discrete", "velocity"), default="discrete")
@@ -185,4 +186,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("tests.cross_arch.end_to_end", main))

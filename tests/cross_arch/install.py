@@ -24,6 +24,7 @@ import sys
 import time
 from pathlib import Path
 
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from tests.cross_arch.arm64_env import WHEEL_PLATFORMS, Arm64Env, ensure, pins
 from tests.cross_arch.compare import REPO, say
 
@@ -85,8 +86,8 @@ def install(out: Path, env: Arm64Env | None = None) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tests.cross_arch.install", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m tests.cross_arch.install", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--json", type=Path, default=None)
     args = p.parse_args(argv)
@@ -102,4 +103,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("tests.cross_arch.install", main))

@@ -24,6 +24,7 @@ import numpy as np
 from controller.timing import make_frames
 from controller.mushroom_body import kwta, quantise
 from controller.portable_cv2 import AreaF32, GreyF32, LinearF32, LinearU8
+from protocol.helpers.cli_errors import OneLineParser, run_main
 
 
 def inputs(size: int) -> dict[str, np.ndarray]:
@@ -98,8 +99,8 @@ def compare(a_path: Path, b_path: Path) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tests.cross_arch.ops", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m tests.cross_arch.ops", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run")
     r.add_argument("out", type=Path)
@@ -122,4 +123,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("tests.cross_arch.ops", main))

@@ -25,6 +25,7 @@ import json
 import sys
 from pathlib import Path
 
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from tests.cross_arch.compare import REPO
 
 DEFAULT = REPO / "docs" / "results-data" / "cross_arch"
@@ -209,8 +210,8 @@ def into(page: Path, text: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tests.cross_arch.report", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m tests.cross_arch.report", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("folder", type=Path, nargs="?", default=DEFAULT)
     p.add_argument("--into", type=Path, default=None, help="write between this page's report markers")
     args = p.parse_args(argv)
@@ -231,4 +232,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("tests.cross_arch.report", main))

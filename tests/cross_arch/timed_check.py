@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 from protocol.helpers.atomic_files import write_json
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from protocol.helpers.measurement import machine_info
 from tests.cross_arch.arm64_env import TOOLS, cache_dir, key, pins
 from tests.cross_arch.compare import REPO, head_commit
@@ -38,8 +39,8 @@ def tools_present() -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tests.cross_arch.timed_check", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m tests.cross_arch.timed_check", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--state", choices=("fresh", "warm"), required=True)
     p.add_argument("--results", type=Path, default=DEFAULT_RESULTS)
     args = p.parse_args(argv)
@@ -77,4 +78,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("tests.cross_arch.timed_check", main))

@@ -43,6 +43,7 @@ from controller.agent import Agent
 from controller.session import ControllerSession
 from controller.settings import AgentSettings
 from protocol.codec import decode
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from protocol.messages import EpisodeStart, Frame, TrialEnd, TrialStart
 
 KINDS = ("episode_start", "trial_start", "frame", "trial_end")
@@ -199,8 +200,8 @@ def trace(log: list[tuple[str, bytes]], profile: str, memory_dir: Path | None = 
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tests.cross_arch.trace", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m tests.cross_arch.trace", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("log", type=Path, nargs="?")
     p.add_argument("out", type=Path, nargs="?")
     p.add_argument("--profile", action="append", help="repeatable: one trace per profile")
@@ -237,4 +238,4 @@ def run_job(log_path: Path, out_path: Path, profiles: list[str], memory_dir: Pat
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("tests.cross_arch.trace", main))

@@ -10,12 +10,12 @@ killed (it exits by itself after `--linger` seconds). The same steps run in-proc
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
 
 from protocol.capture import frame_of
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from protocol.messages import EpisodeStart, TrialEnd, TrialStart
 from protocol.robot_link import RobotLink, RobotLinkSettings
 from simhost.task.trial import run_trial
@@ -52,7 +52,7 @@ def end_interrupted_trial(link: RobotLink, trial: int, frames: int):
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser()
+    p = OneLineParser()
     p.add_argument("--connect", required=True)
     p.add_argument("--pause-at", type=int, required=True)
     p.add_argument("--linger", type=float, default=60.0)
@@ -71,4 +71,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("tests.reliability.body_process", main))
