@@ -25,6 +25,7 @@ import json
 import sys
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_text
 from protocol.helpers.cli_errors import OneLineParser, run_main
 from tests.cross_arch.compare import REPO
 
@@ -204,9 +205,7 @@ def into(page: Path, text: str) -> None:
         raise ValueError(f"{page}: expected one {BEGIN} and one {END}")
     head, rest = content.split(BEGIN)
     _, tail = rest.split(END)
-    tmp = page.with_suffix(page.suffix + ".tmp")
-    tmp.write_text(f"{head}{BEGIN}\n\n{text}\n\n{END}{tail}")
-    tmp.replace(page)
+    write_text(page, f"{head}{BEGIN}\n\n{text}\n\n{END}{tail}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -10,7 +10,6 @@ With ``MBCX_CROSS_ARCH_RESULTS=DIR`` set, each test also writes what it found in
 from __future__ import annotations
 
 import copy
-import json
 import os
 import subprocess
 import time
@@ -18,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+from protocol.helpers.atomic_files import write_json
 from tests.cross_arch.arm64_env import Arm64Env, EnvError, ensure
 from tests.cross_arch.compare import REPO, Case, agrees, compare, cores, format_cores, format_table, table
 from tests.cross_arch.end_to_end import end_to_end, format_report
@@ -40,11 +40,7 @@ def keep(name: str, data: dict) -> None:
     folder = os.environ.get(RESULTS)
     if not folder:
         return
-    path = Path(folder) / name
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1) + "\n")
-    tmp.replace(path)
+    write_json(Path(folder) / name, data, newline=True)
 
 
 @pytest.fixture(scope="module")
