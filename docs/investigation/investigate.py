@@ -42,6 +42,8 @@ from controller.agent import Agent
 from controller.mushroom_body import MushroomBody, draw_connectivity
 from controller.settings import AgentSettings
 from controller.vision import Vision
+from protocol.helpers.atomic_files import write_json
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from protocol.messages import Command, EpisodeStart
 from simhost.task.datasets import standard_dataset
 from simhost.task.trial import TrialSpec, run_trial
@@ -646,7 +648,7 @@ def probe_cycle(out: Path, trial_max: int = 3) -> dict:
     fig.tight_layout(); fig.savefig(out.parent / "investigation_cycle.png", dpi=110); plt.close(fig)
     res = {"trial": trial, "frame": n, "xy": [x, y], "heading_deg": math.degrees(h), "goal_rel_deg": rel_goal,
            "sweep": rows}
-    (out / "cycle_probe.json").write_text(json.dumps(res, indent=1))
+    write_json(out / "cycle_probe.json", res)
     return res
 
 
@@ -735,8 +737,8 @@ def tables(out: Path) -> str:
 
 # ------------------------------------------------------------------ CLI
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python docs/investigation/investigate.py", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = OneLineParser(prog="python docs/investigation/investigate.py", description=__doc__,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
     v = sub.add_parser("views"); v.add_argument("--out", type=Path, required=True)
     v.add_argument("--positions", type=int, default=6, help="positions per scene")
@@ -768,7 +770,7 @@ def main(argv: list[str] | None = None) -> int:
                 res[robot][mapping] = measure_views(views, mapping)
                 print(robot, mapping, round(time.time() - t0), "s", json.dumps(
                     {k: res[robot][mapping][k] for k in ("unrelated_same_scene", "traps")}), flush=True)
-                (a.out / name).write_text(json.dumps(res, indent=1))
+                write_json(a.out / name, res)
         figures(a.out)
     elif a.cmd == "closed":
         closed_loop(a.out, a.episodes, a.configs.split(","), a.trials, a.limit)
@@ -785,4 +787,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("docs/investigation/investigate.py", main))

@@ -7,10 +7,10 @@ run's figures beside these (before/after). The old name `bench-speed` still runs
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
-from protocol.helpers.cli_errors import add_renamed_option
+from protocol.helpers.atomic_files import write_json
+from protocol.helpers.cli_errors import add_renamed_option, read_json_file
 from protocol.helpers.measurement import machine_info
 from simhost.cli.options import (add_camera_options, add_senses_options, add_chassis_option, add_motor_option, add_task_option, body_from,
                                  motors_from, positive_int, task_from)
@@ -39,7 +39,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    before = json.loads(args.compare.read_text()) if args.compare else None
+    before = read_json_file(args.compare) if args.compare else None
     motors = motors_from(args)
     results = run_speed(load_scene(args.scene), {m: body_from(args, m) for m in motors},
                         {m: task_from(args, m) for m in motors}, args.samples, machine=machine_info(),
@@ -47,7 +47,6 @@ def run(args: argparse.Namespace) -> int:
     results["machine"]["load_average_after"] = machine_info()["load_average"]
     print(format_speed(results, before))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results, indent=1))
+        write_json(args.json, results)
         print(f"wrote {args.json}")
     return 0

@@ -28,6 +28,8 @@ import tempfile
 from io import BytesIO
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from protocol.helpers.measurement import machine_info
 
 REPO = Path(__file__).resolve().parents[2]
@@ -92,8 +94,8 @@ def median_of(rounds: list[dict], key: str) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m simhost.perf.controller_revisions", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m simhost.perf.controller_revisions", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--before", required=True, help="git revision")
     p.add_argument("--after", default=None, help="git revision (default: the working tree)")
     p.add_argument("--rounds", type=int, default=4)
@@ -140,10 +142,9 @@ def main(argv: list[str] | None = None) -> int:
                                     "rounds": {s: [r[key] for r in v] for s, v in vision_rounds.items()}}
         print(f"vision alone {key:16} {b:8.1f} → {a:8.1f} µs  ratio {a / b:.3f}")
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(result, indent=1))
+        write_json(args.json, result)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("simhost.perf.controller_revisions", main))

@@ -28,13 +28,14 @@ import gzip
 import json
 import math
 import os
-import tempfile
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from protocol.angles import wrap_angle
+from protocol.helpers.atomic_files import write_atomic
 from protocol.motors import MOTORS
 
 SCHEMA = "mbcx-pointnav"
@@ -183,14 +184,7 @@ def write_dataset(path: str | os.PathLike, episodes: Sequence[Episode]) -> None:
     data = dataset_bytes(episodes)
     if path.name.endswith(".gz"):
         data = gzip.compress(data, mtime=0)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, data)
 
 
 def read_dataset(path: str | os.PathLike) -> list[Episode]:
@@ -198,12 +192,18 @@ def read_dataset(path: str | os.PathLike) -> list[Episode]:
     path = Path(path)
     raw = path.read_bytes()
     if path.name.endswith(".gz"):
-        raw = gzip.decompress(raw)
+        try:
+            raw = gzip.decompress(raw)
+        except (OSError, EOFError, zlib.error) as exc:
+            raise ValueError(f"{path}: not a gzip file ({exc or type(exc).__name__})") from None
     try:
         doc = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"{path}: not a JSON document ({exc})") from exc
-    return episodes_from_document(doc)
+    try:
+        return episodes_from_document(doc)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
 
 
 def episodes_from_document(doc: Any) -> list[Episode]:

@@ -45,6 +45,8 @@ from pathlib import Path
 import msgpack
 import zenoh
 
+from protocol.helpers.atomic_files import write_json
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from protocol.keys import Keys
 from protocol.transport import ZenohSettings, declare_alive, open_session
 
@@ -279,8 +281,8 @@ class ChaosRelay:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m simhost.transport.chaos_relay", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m simhost.transport.chaos_relay", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--listen", required=True, help="endpoint the body connects to")
     p.add_argument("--connect", required=True, help="the controller's endpoint")
     p.add_argument("--body-robot", default="A")
@@ -310,9 +312,9 @@ def main(argv: list[str] | None = None) -> int:
         signal.signal(sig, lambda *_: stop.set())
     counts = relay.run(stop)
     if args.stats is not None:
-        args.stats.write_text(json.dumps(asdict(counts), indent=1))
+        write_json(args.stats, asdict(counts))
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("simhost.transport.chaos_relay", main))

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from protocol.helpers.atomic_files import write_json
 from simhost.world.scene_model import Box, Cylinder, Scene, Solid, Texture
 
 
@@ -66,8 +67,8 @@ def scene_to_json(scene: Scene) -> dict[str, Any]:
 
 
 def save_scene_json(scene: Scene, path: str | Path) -> None:
-    """Write `scene_to_json(scene)` to `path` (indented, UTF-8)."""
-    Path(path).write_text(json.dumps(scene_to_json(scene), indent=1), encoding="utf-8")
+    """Write `scene_to_json(scene)` to `path` (indented, UTF-8, atomically)."""
+    write_json(path, scene_to_json(scene))
 
 
 def _check_keys(d: Any, allowed: set[str], where: str) -> dict[str, Any]:
@@ -173,16 +174,20 @@ def scene_from_json(source: dict[str, Any] | str | Path) -> Scene:
     Raises ValueError naming the bad field, e.g. "obstacles[2].radius: expected > 0, got -1".
     A relative mesh_path is resolved against the JSON file's directory.
     """
-    base: Path | None = None
     if isinstance(source, (str, Path)):
         path = Path(source)
         try:
             d = json.loads(path.read_text(encoding="utf-8"))
-        except json.JSONDecodeError as e:
+        except (UnicodeDecodeError, json.JSONDecodeError) as e:
             raise ValueError(f"{path}: not valid JSON ({e})") from e
-        base = path.parent
-    else:
-        d = source
+        try:
+            return _scene_from_dict(d, path.parent)
+        except ValueError as e:
+            raise ValueError(f"{path}: {e}") from None
+    return _scene_from_dict(source, None)
+
+
+def _scene_from_dict(d: Any, base: Path | None) -> Scene:
     d = _check_keys(d, _SCENE_KEYS, "scene")
     if d.get("format", SCENE_FORMAT) != SCENE_FORMAT:
         raise ValueError(f"scene.format: expected {SCENE_FORMAT!r}, got {d.get('format')!r}")

@@ -25,6 +25,8 @@ import json
 import sys
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_text
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from tests.cross_arch.compare import REPO
 
 DEFAULT = REPO / "docs" / "results-data" / "cross_arch"
@@ -203,14 +205,12 @@ def into(page: Path, text: str) -> None:
         raise ValueError(f"{page}: expected one {BEGIN} and one {END}")
     head, rest = content.split(BEGIN)
     _, tail = rest.split(END)
-    tmp = page.with_suffix(page.suffix + ".tmp")
-    tmp.write_text(f"{head}{BEGIN}\n\n{text}\n\n{END}{tail}")
-    tmp.replace(page)
+    write_text(page, f"{head}{BEGIN}\n\n{text}\n\n{END}{tail}")
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tests.cross_arch.report", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m tests.cross_arch.report", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("folder", type=Path, nargs="?", default=DEFAULT)
     p.add_argument("--into", type=Path, default=None, help="write between this page's report markers")
     args = p.parse_args(argv)
@@ -231,4 +231,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("tests.cross_arch.report", main))

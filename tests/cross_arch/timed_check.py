@@ -25,6 +25,8 @@ import sys
 import time
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json
+from protocol.helpers.cli_errors import OneLineParser, run_main
 from protocol.helpers.measurement import machine_info
 from tests.cross_arch.arm64_env import TOOLS, cache_dir, key, pins
 from tests.cross_arch.compare import REPO, head_commit
@@ -36,15 +38,9 @@ def tools_present() -> bool:
     return all(shutil.which(t) or shutil.which(t, path="/usr/sbin:/sbin:/usr/bin") for t in TOOLS)
 
 
-def write_json(path: Path, data: dict) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1) + "\n")
-    tmp.replace(path)
-
-
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m tests.cross_arch.timed_check", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="python -m tests.cross_arch.timed_check", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--state", choices=("fresh", "warm"), required=True)
     p.add_argument("--results", type=Path, default=DEFAULT_RESULTS)
     args = p.parse_args(argv)
@@ -74,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     timings_path = args.results / "timings.json"
     timings = json.loads(timings_path.read_text()) if timings_path.exists() else {}
     timings[args.state] = entry
-    write_json(timings_path, timings)
+    write_json(timings_path, timings, newline=True)
     print(f"{args.state}: make test-arm64 {entry['wall_s']:.0f} s, exit {done.returncode}: {entry['pytest']}")
     if done.returncode != 0:
         print(done.stdout[-4000:], done.stderr[-2000:], sep="\n", file=sys.stderr)
@@ -82,4 +78,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("tests.cross_arch.timed_check", main))
