@@ -38,7 +38,6 @@ Exit code 0 when every check passes, 1 otherwise.
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import math
 import queue
@@ -52,6 +51,7 @@ import numpy as np
 import zenoh
 
 from protocol.angles import wrap_angle
+from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import OneLineParser, UsageError, add_debug_option, add_renamed_option, run_main
 from protocol.codec import decode, encode
 from protocol.declared_senses import DeclaredSenses
@@ -557,8 +557,7 @@ def main(argv: list[str] | None = None) -> int:
     report = check_body(settings)
     print(format_report(report))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(report.as_dict(), indent=1))
+        write_json(args.json, report.as_dict())
     return 0 if report.ok else 1
 
 

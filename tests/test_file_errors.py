@@ -177,9 +177,7 @@ def test_zenoh_config(capsys, tmp_path, kind):
     refused(capsys, "controller", ["--zenoh-config", str(bad)], bad)
 
 
-@pytest.mark.parametrize("kind", [pytest.param("garbage", marks=pytest.mark.xfail(
-    strict=True, reason="deploy/ros2/config.py decodes the bytes outside its JSON check: the line names no file")),
-    "truncated", "shape", "empty"])
+@pytest.mark.parametrize("kind", ["garbage", "truncated", "shape", "empty"])
 def test_deploy_config(capsys, tmp_path, kind):
     bad = corrupt(tmp_path, "robot.json", kind)
     refused(capsys, "deploy.ros2", ["--config", str(bad)], bad)

@@ -137,7 +137,9 @@ class RosAdapterSettings:
     @classmethod
     def from_file(cls, path: str | Path) -> "RosAdapterSettings":
         try:
-            values = json.loads(Path(path).read_text())
+            values = json.loads(Path(path).read_text(encoding="utf-8"))
+        except UnicodeDecodeError as exc:
+            raise ValueError(f"{path}: not UTF-8 text (byte {exc.start})") from None
         except json.JSONDecodeError as exc:
             raise ValueError(f"{path}: not JSON ({exc})") from None
         try:

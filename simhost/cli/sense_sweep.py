@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import dataclasses
-import json
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json, write_text
 from protocol.helpers.cli_errors import UsageError
 from simhost.cli.evaluation_options import add_evaluation_options, pool_settings
 from simhost.cli.options import (add_agent_option, add_frames_option, add_motor_option, add_out_option,
@@ -79,14 +80,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 def write_outputs(out: Path, rows: list[dict], motors: list[str]) -> None:
-    (out / "sense_sweep.json").write_text(json.dumps(rows, indent=1) + "\n")
+    write_json(out / "sense_sweep.json", rows, newline=True)
     columns = ["motor", "axis", "value", "episodes", "trials", "sr_first", "spl_first", "sr_last", "spl_last", "sr",
                "spl", "collisions"]
-    with open(out / "sense_sweep.csv", "w", newline="") as f:
-        writer = csv.DictWriter(f, columns, extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(rows)
-    (out / "one_in_out.md").write_text(one_in_out_table(rows))
+    table = io.StringIO(newline="")
+    writer = csv.DictWriter(table, columns, extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_text(out / "sense_sweep.csv", table.getvalue())
+    write_text(out / "one_in_out.md", one_in_out_table(rows))
     for motor in motors:
         plot_sense_sweep([r for r in rows if r["motor"] == motor], out / "figures" / f"sense_sweep_{motor}.png",
                          title=f"{motor} robot: the full model against each sense's error (the others ideal)")

@@ -8,9 +8,9 @@ correlations of the variants' SR and SPL and of the full model's per-episode SPL
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
+from protocol.helpers.atomic_files import write_json, write_text
 from protocol.helpers.cli_errors import UsageError
 from simhost.experiments.results_log import read_lines, read_run
 from simhost.experiments.sense_comparison import compare, comparison_markdown
@@ -49,10 +49,9 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"senses-compare: {exc}") from None
     result = {"ideal": str(args.ideal), "typical": str(args.typical), "ideal_senses": ideal_run.get("senses", {}),
               "typical_senses": typical_run.get("senses", {}), **{k: v for k, v in same.items()}, "robots": result}
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "comparison.json").write_text(json.dumps(result, indent=1) + "\n")
+    write_json(args.out / "comparison.json", result, newline=True)
     text = comparison_markdown(result["robots"])
-    (args.out / "comparison.md").write_text(text)
+    write_text(args.out / "comparison.md", text)
     print(text)
     print(f"wrote {args.out}/comparison.json and comparison.md")
     return 0
