@@ -1,6 +1,7 @@
 """`python -m simhost sense-sweep`: what each sense does to the model (docs/senses.md).
 
-On a subset of each robot's validation set (`--per-scene`, default 1: one episode of every scene),
+On a subset of each robot's validation set, or of `--episodes` (`--per-scene`, default 1: one
+episode of every scene),
 the full model for `--trials` trials (default 3) with each sense's error from none to beyond the
 robot's `typical` value, the other senses ideal (`simhost.experiments.sense_sweep.axis_cells`), and
 the one-in / one-out cells at the typical values (`table_cells`). Resumable like `bench` (results
@@ -35,6 +36,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("sense-sweep", help="the full model against each sense's error, one at a time",
                             description=__doc__)
     add_motor_option(p, default="all", every=True)
+    p.add_argument("--episodes", type=Path, default=None,
+                   help="an episode file (`simhost.task.episodes` format; e.g. simhost/data/val_velocity_house.json);"
+                        " default: the standard validation sets")
     p.add_argument("--per-scene", type=positive_int, default=1, metavar="N",
                    help="the first N episodes of every scene (default 1)")
     add_frames_option(p)
@@ -48,7 +52,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.senses != "ideal" or args.sense:
         raise UsageError("sense-sweep: --senses/--sense: the sweep sets the senses itself")
-    episodes = select_episodes(motors_from(args), None, None, args.per_scene)
+    episodes = select_episodes(motors_from(args), args.episodes, None, args.per_scene)
+    if not episodes:
+        raise UsageError("sense-sweep: no episodes selected")
     motors = sorted({e.motor for e in episodes})
     cells = {m: sweep_cells(m) for m in motors}
     run_spec = RunSpec("full", {**args.agent, "variant": "full"}, max_trials=args.trials, stop_when_learnt=False)
@@ -59,9 +65,11 @@ def run(args: argparse.Namespace) -> int:
             for e in (e for e in episodes if e.motor == motor):
                 jobs.append(job_from_episode(e, "sense_sweep", (run_spec,), task, dataclasses.replace(body, senses=senses),
                                              key=f"{motor}/{senses_key(senses.changes())}/{e.episode_id}", keep_paths=False))
-    results = ResultsLog(args.out, {"kind": "sense_sweep", "per_scene": args.per_scene, "trials": args.trials,
-                                    "renderer": renderer_from(args), "image_size": args.size,
-                                    "task": {m: task_from(args, m, args.frames).name for m in motors},
+    source = str(args.episodes.resolve()) if args.episodes else "standard validation sets (simhost/data/val_*.json)"
+    results = ResultsLog(args.out, {"kind": "sense_sweep", "episodes": source, "per_scene": args.per_scene,
+                                    "trials": args.trials, "renderer": renderer_from(args), "image_size": args.size,
+                                    **({"task": args.task} if args.task else {}),
+                                    **({"frames": args.frames} if args.frames else {}),
                                     **({"agent": args.agent} if args.agent else {})})
     print(f"sense-sweep: {len(jobs)} jobs ({len(results.finished & {j.key for j in jobs})} already done):"
           f" {', '.join(f'{m} {len(distinct_senses(cells[m]))} settings' for m in motors)} ×"
