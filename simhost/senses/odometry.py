@@ -4,8 +4,10 @@
 compass, as every body did before senses existed. `pose = "dead_reckoning"` integrates, frame by
 frame, the true motion as a differential-drive robot's encoders see it (docs/senses.md, "Odometry"):
 
-- the wheels measure the travel along the heading and the turn; a sideways slide (along a wall)
-  moves no wheel and is not seen;
+- the wheels measure the travel along the direction the motors drove (the heading, as the
+  velocity robot turns; the executed step's direction on the discrete robot, which translates and
+  then turns) and the turn; what an obstacle adds across it (a slide along a wall) moves no wheel
+  and is not seen;
 - systematic errors after UMBmark (Borenstein & Feng 1996): `e_d` = D_R / D_L, the effective
   wheel diameters' ratio at the nominal mean diameter (a straight run reads as a curve); `e_b` =
   b_actual / b_nominal (the wheels read every turn × E_b); and `scale`, the reported / true travel
@@ -119,16 +121,30 @@ class Odometry:
     def pose(self) -> PlanarPose:
         return self._pose
 
-    def step(self, before: PlanarPose, after: PlanarPose, dt: float) -> PlanarPose:
-        """The reported pose after the robot truly moved from `before` to `after` in `dt` [s]."""
+    def step(self, before: PlanarPose, after: PlanarPose, dt: float, drove: float | None = None) -> PlanarPose:
+        """The reported pose after the robot truly moved from `before` to `after` in `dt` [s].
+
+        `drove` [rad]: the direction the motors translated the robot, relative to its heading at
+        the start of the step, when a step translates first and then turns (the discrete robot's
+        executed step, `simhost.senses.locobot_noise`); the wheels see the travel along it. None:
+        the robot drives along its heading as it turns (the velocity robot), and the wheels see the
+        travel along the step's mean heading. Either way what an obstacle adds across it (a slide
+        along a wall) moves no wheel and is not seen."""
         if self.settings.pose == "truth":
             self._pose = after
             return after
-        forward, turn = wheel_motion(before, after)
+        turn = wrap_angle(after[2] - before[2])
+        if drove is None:
+            forward, _ = wheel_motion(before, after)
+            offset = turn / 2
+        else:
+            direction = before[2] + drove
+            forward = (after[0] - before[0]) * math.cos(direction) + (after[1] - before[1]) * math.sin(direction)
+            offset = drove
         travel, reported_turn = self._measured(forward, turn, dt)
         x, y, heading = self._pose
-        mid = heading + reported_turn / 2
-        self._pose = (x + travel * math.cos(mid), y + travel * math.sin(mid), wrap_angle(heading + reported_turn))
+        along = heading + (reported_turn / 2 if drove is None else offset)
+        self._pose = (x + travel * math.cos(along), y + travel * math.sin(along), wrap_angle(heading + reported_turn))
         return self._pose
 
     def _measured(self, forward: float, turn: float, dt: float) -> tuple[float, float]:

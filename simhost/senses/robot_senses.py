@@ -59,11 +59,14 @@ class RobotSenses:
         self._truth = truth
         return self._capture(truth, self.odometry.pose, render)
 
-    def step(self, truth: Truth, render: np.ndarray) -> Capture:
-        """The capture after one step that took the robot from the last truth to `truth`."""
+    def step(self, truth: Truth, render: np.ndarray, drove: float | None = None) -> Capture:
+        """The capture after one step that took the robot from the last truth to `truth`. `drove`
+        [rad]: the direction of the translation the motors executed, relative to the heading before
+        the step, when a step translates and then turns (the discrete robot); the odometry reads the
+        travel along it (`Odometry.step`)."""
         if self._truth is None:
             raise RuntimeError("RobotSenses.step: reset() first")
-        pose = self.odometry.step(self._truth.pose, truth.pose, self.dt)
+        pose = self.odometry.step(self._truth.pose, truth.pose, self.dt, drove)
         self._truth = truth
         return self._capture(truth, pose, render)
 

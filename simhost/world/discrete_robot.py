@@ -88,6 +88,7 @@ class DiscreteRobot:
         self._ignore = {b for b in (world.floor_id,) if b is not None}
         self._x, self._y, self._yaw = 0.0, 0.0, 0.0
         self._action: Action = "stop"
+        self.drove = 0.0  # [rad] the last step's translation direction, relative to the heading before it
 
     # ------------------------------------------------------------------ interface
 
@@ -106,6 +107,7 @@ class DiscreteRobot:
     def step(self) -> RobotState:
         """Execute the queued action (once; the queue then falls back to stop)."""
         action, self._action = self._action, "stop"
+        self.drove = 0.0
         s = self.settings
         intended = (0.0, 0.0)
         actual = (0.0, 0.0)
@@ -130,6 +132,7 @@ class DiscreteRobot:
         forward = s.forward_step if action == "forward" else 0.0
         turn = {"left": s.turn_step, "right": -s.turn_step}.get(action, 0.0)
         step = actuation.step(forward, turn)
+        self.drove = math.atan2(step.left, step.forward) if (step.forward or step.left) else 0.0
         c, n = math.cos(self._yaw), math.sin(self._yaw)
         intended = (step.forward * c - step.left * n, step.forward * n + step.left * c)
         normal: tuple[float, float] | None = None

@@ -77,6 +77,7 @@ class KinematicRobot:
         self._executed = DiscreteActuation(settings.senses.actuation)
         self._delay = CommandDelay(settings.senses.actuation)
         self._capture: Capture | None = None
+        self._drove: float | None = None
 
     def reset(self, x: float, y: float, yaw: float, episode: str = "", trial: int = 1) -> None:
         self.x, self.y, self.yaw = float(x), float(y), float(yaw)
@@ -118,8 +119,9 @@ class KinematicRobot:
         return math.atan2(y - cy[i], x - cx[i])
 
     def step(self, command: Command | None) -> None:
+        self._drove = None  # the discrete step's translation direction (relative to the heading), set by _act
         self._act(command)
-        self._capture = self._senses.step(self.truth(), self.render())
+        self._capture = self._senses.step(self.truth(), self.render(), self._drove)
 
     def _act(self, command: Command | None) -> None:
         s = self.settings
@@ -130,6 +132,7 @@ class KinematicRobot:
             forward = s.forward_step if action == "forward" else 0.0
             turn = {"left": 1.0, "right": -1.0}.get(action or "", 0.0) * math.radians(s.turn_step_deg)
             step = self._executed.step(forward, turn)  # exact with `ideal` actuation
+            self._drove = math.atan2(step.left, step.forward) if (step.forward or step.left) else 0.0
             if step.forward or step.left:
                 c, n = math.cos(self.yaw), math.sin(self.yaw)
                 self._move(step.forward * c - step.left * n, step.forward * n + step.left * c, actuation.sliding)

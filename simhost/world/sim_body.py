@@ -136,12 +136,14 @@ class SimBody:
         else:  # a stop is a zero command, and time passes in the delay's queue too
             motor = MotorCommand(*self._delay.apply(*((0.0, 0.0) if stopped else (command.linear, command.angular))))  # type: ignore[union-attr]
         if self._discrete and not self._exact_steps:
-            c = self.robot.execute(motor.action or "stop", self._executed, self.settings.senses.actuation.sliding).collision
+            state = self.robot.execute(motor.action or "stop", self._executed, self.settings.senses.actuation.sliding)
         else:
             self.robot.apply(motor)
-            c = self.robot.step().collision
+            state = self.robot.step()
+        c = state.collision
         self._truth = Truth(*self.robot.pose(), collision=Collision(hit=c.hit, direction=c.direction, force=c.force))
-        self._capture = self._senses.step(self._truth, self._render())
+        # the discrete robot's odometry reads the step its motors executed (translation, then turn)
+        self._capture = self._senses.step(self._truth, self._render(), self.robot.drove if self._discrete else None)
 
     def sense(self) -> Capture:
         """What the robot measures now: the frame's content (module doc)."""

@@ -239,3 +239,22 @@ def test_the_episode_start_declares_what_the_body_senses() -> None:
     start = decode(sent[0], (EpisodeStart,))
     assert (start.senses.pose, start.senses.heading, start.senses.bumpers, start.senses.camera_delay_frames) == \
         ("odometry", "gyro", "create3", 2)
+
+
+def test_the_odometry_reads_the_step_the_motors_executed_but_not_a_slide() -> None:
+    exact_wheels = OdometrySettings(pose="dead_reckoning", heading="gyro")
+    noisy = ActuationSettings(locobot_multiplier=1.0)
+    with sim_body(odometry=exact_wheels, actuation=noisy) as body:  # in the open: the wheels see every noisy step
+        body.reset(-2.0, -1.0, 0.3, episode="e", trial=1)
+        for n in range(12):
+            body.step(act(n, ("forward", "left", "forward", "right")[n % 4]))
+            sensed, truth = body.sense(), body.truth()
+            assert not truth.collision.hit
+            assert math.hypot(sensed.x - truth.x, sensed.y - truth.y) < 1e-9
+        assert math.hypot(truth.x + 2.0, truth.y + 1.0) > 1.0  # it went somewhere
+    with sim_body(odometry=exact_wheels) as body:  # sliding along the wall at x = 2.95: not seen
+        body.reset(2.5, 0.0, math.radians(30), episode="e", trial=1)
+        for n in range(6):
+            body.step(act(n, "forward"))
+        sensed, truth = body.sense(), body.truth()
+        assert truth.y - sensed.y > 0.05
