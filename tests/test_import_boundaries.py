@@ -99,6 +99,27 @@ def test_the_task_test_sees_a_task_module_reading_the_agent(tmp_path, monkeypatc
     assert "simhost.task.judge" in modules_importing("simhost", "controller")
 
 
+PYBULLET_MODULES = {"simhost.world.engine", "simhost.world.robot_bodies"}  # the world and the robot bodies it builds
+
+
+def test_only_the_world_talks_to_pybullet() -> None:
+    """`World` (`simhost/world/engine.py`, with the robots' bodies it builds in `robot_bodies.py`) is the
+    one gateway to pybullet: the robots and everything else in simhost use its accessors."""
+    assert modules_importing("simhost", "pybullet") == PYBULLET_MODULES
+
+
+def test_the_pybullet_test_sees_a_robot_calling_pybullet(tmp_path, monkeypatch) -> None:
+    """The check above reads real sources: a robot module importing pybullet in a function is found."""
+    import shutil
+
+    copy = tmp_path / "simhost"
+    shutil.copytree(ROOT / "simhost", copy, ignore=shutil.ignore_patterns("data", "__pycache__"))
+    robot = copy / "world" / "discrete_robot.py"
+    robot.write_text(robot.read_text() + "\n\ndef _direct(body: int) -> None:\n    import pybullet as p\n    p.removeBody(body)\n")
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    assert modules_importing("simhost", "pybullet") == PYBULLET_MODULES | {"simhost.world.discrete_robot"}
+
+
 def modules_importing_other_than(module: str, allowed: set[str]) -> bool:
     """Whether `module`'s source imports a controller module outside `allowed`."""
     names = imported_names((ROOT / Path(*module.split("."))).with_suffix(".py"))

@@ -20,7 +20,6 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-import pybullet as p
 
 from simhost.senses.actuation import DiscreteActuation
 from simhost.world.engine import World
@@ -77,13 +76,11 @@ class DiscreteRobot:
             raise ValueError(f"DiscreteSettings: expected radius > 0 and height > ground_clearance, got {settings}")
         self.world = world
         self.settings = settings
-        c = world.client
         half = (settings.height - settings.ground_clearance) / 2
         self._z = settings.ground_clearance + half
-        col = p.createCollisionShape(p.GEOM_CYLINDER, radius=settings.radius, height=2 * half, physicsClientId=c)
         # dynamic (mass > 0) so that pybullet reports its contacts with static bodies; the
         # world is never stepped while this robot drives, so gravity does not move it
-        self.body = p.createMultiBody(1.0, col, -1, [0, 0, self._z], physicsClientId=c)
+        self.body = world.add_cylinder(settings.radius, 2 * half, 1.0, self._z)
         world.register_robot(self.body)
         self._ignore = {b for b in (world.floor_id,) if b is not None}
         self._x, self._y, self._yaw = 0.0, 0.0, 0.0
@@ -168,26 +165,25 @@ class DiscreteRobot:
 
     def remove(self) -> None:
         """Take the robot's body out of the world (one robot per world is the intended use)."""
-        p.removeBody(self.body, physicsClientId=self.world.client)
+        self.world.remove_body(self.body)
 
     def _place(self, x: float, y: float) -> None:
-        p.resetBasePositionAndOrientation(self.body, [x, y, self._z], [0, 0, 0, 1], physicsClientId=self.world.client)
+        self.world.place(self.body, x, y, self._z)
 
     def _deepest_contact(self) -> tuple[float, float, float] | None:
         """(depth [m] > 0, normal x, normal y) of the deepest penetration at the current
         placement, normal horizontal and pointing from the obstacle to the robot; None if clear."""
-        c = self.world.client
-        p.performCollisionDetection(physicsClientId=c)
+        self.world.update_contacts()
         best: tuple[float, float, float] | None = None
-        for cp in p.getContactPoints(bodyA=self.body, physicsClientId=c):
-            other = cp[2] if cp[1] == self.body else cp[1]
+        for cp in self.world.contact_points(self.body):
+            other = cp.body_b if cp.body_a == self.body else cp.body_a
             if other in self._ignore:
                 continue
-            depth = -cp[8]
+            depth = -cp.distance
             if depth <= 1e-5:
                 continue
-            nx, ny = cp[7][0], cp[7][1]
-            if cp[1] != self.body:  # normal is on B pointing to A; flip if we are B
+            nx, ny = cp.normal_on_b[0], cp.normal_on_b[1]
+            if cp.body_a != self.body:  # normal is on B pointing to A; flip if we are B
                 nx, ny = -nx, -ny
             norm = math.hypot(nx, ny)
             if norm < 1e-6:

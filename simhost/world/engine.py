@@ -2,8 +2,8 @@
 frames, casts rays, steps physics. The visual meshes it builds are `mesh_builders.py`'s; the
 occupancy of a mesh scene by its rays is `raycast_occupancy.py`'s.
 
-Only this module and the robots (`discrete_robot.py`, `velocity_robot.py`) call pybullet (STYLE.md,
-dm_control layering). Everything else talks to a `World` through named accessors.
+Only this module and the robot bodies it builds (`robot_bodies.py`) call pybullet (STYLE.md,
+dm_control layering). Everything else, the robots too, talks to a `World` through named accessors.
 
 Rendering: by `WorldSettings.renderer` (`camera.py`): pybullet's ER_TINY_RENDERER (CPU,
 deterministic: "tiny") or the GL camera (moderngl on EGL, `gl_camera.py`: "gl"), the same view
@@ -24,6 +24,7 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -33,6 +34,7 @@ from simhost.world.camera import DEFAULT_RENDERER, VisualPart, resolve_renderer
 from simhost.world.mesh_builders import box_mesh, cylinder_mesh, grid_quad, visual_part
 from simhost.world.mesh_files import MESH_SUFFIXES, MeshData, load_mesh, save_obj
 from simhost.world.render_cache import RenderCache
+from simhost.world.robot_bodies import FreightBody, cylinder_body, freight_body, puck_body
 from simhost.world.scene_model import Box, Scene, Solid, Texture
 from simhost.world.textures import DEFAULT_SIZE, texture_image
 from protocol.messages import CONTROL_HZ
@@ -65,6 +67,25 @@ class WorldSettings:
     cylinder_segments: int = 16  # facets of a cylinder's visual mesh (legs use half)
     texture_dir: str | None = None  # PNG cache directory; None: a temporary one, removed on close
     renderer: str = DEFAULT_RENDERER  # "auto" | "gl" | "tiny" (camera.py)
+
+
+class Contact(NamedTuple):
+    """One contact point between two bodies, as pybullet reports it (`getContactPoints`)."""
+
+    flag: int
+    body_a: int
+    body_b: int
+    link_a: int  # −1: the base
+    link_b: int
+    position_on_a: tuple[float, float, float]  # [m]
+    position_on_b: tuple[float, float, float]  # [m]
+    normal_on_b: tuple[float, float, float]  # unit, on B, pointing towards A
+    distance: float  # [m] negative: penetration
+    normal_force: float  # [N]
+    friction_1: float  # [N]
+    friction_direction_1: tuple[float, float, float]
+    friction_2: float  # [N]
+    friction_direction_2: tuple[float, float, float]
 
 
 def check_rates(physics_hz: float, control_hz: float) -> int:
@@ -265,7 +286,11 @@ class World:
 
     def body_pose(self, name: str) -> tuple[float, float, float, float]:
         """(x, y, z, yaw) of a named body: [m, m, m, rad]."""
-        pos, orn = p.getBasePositionAndOrientation(self.body_id(name), physicsClientId=self.client)
+        return self.pose_of(self.body_id(name))
+
+    def pose_of(self, body: int) -> tuple[float, float, float, float]:
+        """(x, y, z, yaw) of a body's base (its centre of mass): [m, m, m, rad]."""
+        pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
         return (pos[0], pos[1], pos[2], p.getEulerFromQuaternion(orn)[2])
 
     @property
@@ -291,6 +316,88 @@ class World:
         p.stepSimulation(physicsClientId=self.client)
         self._steps += 1
         self._as_built = False
+
+    # ------------------------------------------------------------------ robots' bodies
+
+    def add_cylinder(self, radius: float, height: float, mass: float, z: float) -> int:
+        """A new upright cylinder (radius, height [m], mass [kg]) centred at (0, 0, z) [m]; its id."""
+        return cylinder_body(self.client, radius, height, mass, z)
+
+    def add_puck(self, radius: float, height: float, mass: float, z: float, inertia_z: float) -> int:
+        """A new frictionless upright puck (`robot_bodies.puck_body`) centred at (0, 0, z) [m]; its id."""
+        return puck_body(self.client, radius, height, mass, z, inertia_z)
+
+    def add_freight(self, *, radius: float, height: float, ground_clearance: float, scale: float, mass: float,
+                    wheel_mass: float, caster_mass: float, body_friction: float,
+                    wheel_friction: float) -> FreightBody:
+        """A new Freight base at geometry `scale` standing at the origin (`robot_bodies.freight_body`)."""
+        return freight_body(self.client, radius=radius, height=height, ground_clearance=ground_clearance,
+                            scale=scale, mass=mass, wheel_mass=wheel_mass, caster_mass=caster_mass,
+                            body_friction=body_friction, wheel_friction=wheel_friction)
+
+    def remove_body(self, body: int) -> None:
+        """Take a body out of the world."""
+        p.removeBody(body, physicsClientId=self.client)
+
+    def place(self, body: int, x: float, y: float, z: float, yaw: float = 0.0) -> None:
+        """Put a body's base at (x, y, z) [m] facing yaw [rad] about +z, upright; its velocity is kept."""
+        p.resetBasePositionAndOrientation(body, [x, y, z], [0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)],
+                                          physicsClientId=self.client)
+
+    def stop(self, body: int) -> None:
+        """Bring a body's base to rest: zero linear and angular velocity."""
+        p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
+
+    def rest_joint(self, body: int, joint: int) -> None:
+        """Put a joint at angle 0, at rest."""
+        p.resetJointState(body, joint, 0.0, 0.0, physicsClientId=self.client)
+
+    def velocity_of(self, body: int) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """(linear [m/s], angular [rad/s]) velocity of a body's base, in the world frame."""
+        return p.getBaseVelocity(body, physicsClientId=self.client)
+
+    def motion_of(self, body: int) -> tuple[tuple[float, float, float, float], tuple[float, float, float],
+                                            tuple[float, float, float]]:
+        """`pose_of` and `velocity_of` of a body's base, read together: ((x, y, z, yaw), linear,
+        angular) [m, rad, m/s, rad/s]."""
+        pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        lin, ang = p.getBaseVelocity(body, physicsClientId=self.client)
+        return (pos[0], pos[1], pos[2], p.getEulerFromQuaternion(orn)[2]), lin, ang
+
+    def link_masses(self, body: int) -> list[float]:
+        """[kg] the mass of each link of a body as simulated, the base first."""
+        c = self.client
+        links = range(-1, p.getNumJoints(body, physicsClientId=c))
+        return [p.getDynamicsInfo(body, link, physicsClientId=c)[0] for link in links]
+
+    def base_inertia(self, body: int) -> tuple[float, float, float]:
+        """[kg m²] the principal moments of inertia of a body's base as simulated."""
+        return tuple(p.getDynamicsInfo(body, -1, physicsClientId=self.client)[2])  # type: ignore[return-value]
+
+    def set_wheel_velocities(self, body: int, velocities: dict[int, float], max_force: float) -> None:
+        """Set each wheel joint's velocity motor (joint index → target [rad/s]), in the order given,
+        with at most `max_force` [N m]; the motors hold their targets across physics steps."""
+        for joint, velocity in velocities.items():
+            p.setJointMotorControl2(body, joint, p.VELOCITY_CONTROL, targetVelocity=velocity,
+                                    force=max_force, physicsClientId=self.client)
+
+    def push(self, body: int, force: list[float], at: list[float]) -> None:
+        """Apply `force` [N] (world frame) to a body's base at the point `at` [m], for the next
+        physics step only (pybullet clears external forces after a step)."""
+        p.applyExternalForce(body, -1, force, at, p.WORLD_FRAME, physicsClientId=self.client)
+
+    def twist(self, body: int, torque: list[float]) -> None:
+        """Apply `torque` [N m] (world frame) to a body's base, for the next physics step only."""
+        p.applyExternalTorque(body, -1, torque, p.WORLD_FRAME, physicsClientId=self.client)
+
+    def update_contacts(self) -> None:
+        """Recompute the contacts at the bodies' current placement without stepping physics (so
+        that `contact_points` sees a body just `place`d)."""
+        p.performCollisionDetection(physicsClientId=self.client)
+
+    def contact_points(self, body: int) -> list[Contact]:
+        """The contacts of a body with any other, as of the last physics step or `update_contacts`."""
+        return [Contact._make(cp) for cp in p.getContactPoints(bodyA=body, physicsClientId=self.client)]
 
     # ------------------------------------------------------------------ camera
 

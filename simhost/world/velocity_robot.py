@@ -23,16 +23,13 @@ from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
-import pybullet as p
 
 from simhost.world.engine import World
 from simhost.world.freight import (
-    FREIGHT_BASE_COM,
     FREIGHT_BASE_MASS,
     FREIGHT_WHEEL_JOINTS,
     FREIGHT_WHEEL_MASS,
     FREIGHT_WHEEL_MAX_VELOCITY,
-    FREIGHT_WHEEL_ORIGIN,
     IGIBSON_WHEEL_AXLE,
     IGIBSON_WHEEL_RADIUS,
     NOMINAL_MAX_ANGULAR,
@@ -44,14 +41,6 @@ from simhost.world.freight import (
 from simhost.world.robot_state import Collision, MotorCommand, RobotState, wrap_heading
 
 
-def _yaw_of(orn: tuple[float, float, float, float]) -> float:
-    return p.getEulerFromQuaternion(orn)[2]
-
-
-def _quat(yaw: float) -> list[float]:
-    return [0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]
-
-
 FREIGHT_MASS = 70.13  # [kg] Freight's base_link mass, rounded: the reference of the `puck` chassis
 FREIGHT_COLLISION_FORCE = 100.0  # [N] the paper's F_c for Freight in iGibson (docs/model.md §10 V9)
 FREIGHT_SCALE = PAPER_SCALE  # [-] the paper's scale factor
@@ -61,10 +50,6 @@ CollisionSensor = Literal["last_substep", "substep_mean"]
 DRIVES: tuple[Drive, ...] = ("wheel_joints", "wheel_forces")
 COLLISION_SENSORS: tuple[CollisionSensor, ...] = ("last_substep", "substep_mean")
 VELOCITY_CHASSIS = ("freight", "puck")  # `velocity_chassis`: the authors' Freight, the mass-scaled puck
-
-_WHEEL_WIDTH = 0.04  # [m] full-size Freight wheel width (assumed: the URDF's wheel is a mesh)
-_CASTER_X = 0.7  # [-] casters at ± this fraction of the footprint radius, front and back
-_CASTER_RADIUS = 0.5  # [-] caster sphere radius as a fraction of the wheel radius
 
 
 @dataclass(frozen=True)
@@ -234,11 +219,10 @@ class VelocityRobot:
         noise."""
         if seed is not None:
             self._seed(seed)
-        c = self.world.client
-        p.resetBasePositionAndOrientation(self.body, [x, y, self._z], _quat(yaw), physicsClientId=c)
-        p.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        self.world.place(self.body, x, y, self._z, yaw)
+        self.world.stop(self.body)
         for joint in self._wheels.values():
-            p.resetJointState(self.body, joint, 0.0, 0.0, physicsClientId=c)
+            self.world.rest_joint(self.body, joint)
         self._set_wheel_motors({name: 0.0 for name in self._wheels})
         self._command = MotorCommand()
         self._motor = MotorCommand()
@@ -292,24 +276,22 @@ class VelocityRobot:
 
     def pose(self) -> tuple[float, float, float]:
         """(x [m], y [m], heading [rad])."""
-        pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=self.world.client)
-        return (pos[0], pos[1], wrap_heading(_yaw_of(orn)))
+        x, y, _, yaw = self.world.pose_of(self.body)
+        return (x, y, wrap_heading(yaw))
 
     def speeds(self) -> tuple[float, float]:
         """(forward speed [m/s], turn rate [rad/s]) now."""
-        lin, ang = p.getBaseVelocity(self.body, physicsClientId=self.world.client)
+        lin, ang = self.world.velocity_of(self.body)
         h = self.pose()[2]
         return (lin[0] * math.cos(h) + lin[1] * math.sin(h), ang[2])
 
     def total_mass(self) -> float:
         """[kg] the masses pybullet simulates: base plus any wheel and caster links."""
-        c = self.world.client
-        links = range(-1, p.getNumJoints(self.body, physicsClientId=c))
-        return float(sum(p.getDynamicsInfo(self.body, link, physicsClientId=c)[0] for link in links))
+        return float(sum(self.world.link_masses(self.body)))
 
     def base_inertia(self) -> tuple[float, float, float]:
         """[kg m²] the base's principal moments of inertia as pybullet simulates them."""
-        return tuple(p.getDynamicsInfo(self.body, -1, physicsClientId=self.world.client)[2])  # type: ignore[return-value]
+        return self.world.base_inertia(self.body)
 
     def camera_pose(self) -> tuple[float, float, float, float]:
         """(x, y, z, yaw) of the camera: [m, m, m, rad]."""
@@ -322,7 +304,7 @@ class VelocityRobot:
 
     def remove(self) -> None:
         """Take the robot's body out of the world (one robot per world is the intended use)."""
-        p.removeBody(self.body, physicsClientId=self.world.client)
+        self.world.remove_body(self.body)
 
     # ------------------------------------------------------------------ building
 
@@ -332,70 +314,28 @@ class VelocityRobot:
 
     def _build_puck(self) -> int:
         s = self.settings
-        c = self.world.client
-        col = p.createCollisionShape(p.GEOM_CYLINDER, radius=s.radius, height=s.height, physicsClientId=c)
         self._z = s.height / 2 + 1e-3
-        body = p.createMultiBody(s.mass, col, -1, [0, 0, self._z], physicsClientId=c)
         self._inertia_z = 0.5 * s.mass * s.radius**2  # [kg m²] solid cylinder about its axis
-        # huge roll/pitch inertia keeps the puck upright when it hits things
-        p.changeDynamics(body, -1, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0,
-                         linearDamping=0.0, angularDamping=0.0,
-                         localInertiaDiagonal=[1e3, 1e3, self._inertia_z], physicsClientId=c)
-        return body
+        return self.world.add_puck(s.radius, s.height, s.mass, self._z, self._inertia_z)
 
     def _build_freight(self) -> int:
-        """Freight at geometry_scale, built as pybullet builds a URDF loaded with globalScaling
-        and without URDF_USE_INERTIA_FROM_FILE: URDF masses, inertia computed by Bullet from the
-        scaled collision shapes. Primitive shapes stand in for Freight's meshes."""
+        """Freight at geometry_scale (`robot_bodies.freight_body`): URDF masses, inertia computed by
+        Bullet from the scaled collision shapes."""
         s = self.settings
-        c = self.world.client
-        k = s.geometry_scale
-        r = IGIBSON_WHEEL_RADIUS * k  # [m] the wheels' real radius
-        wx, wy, wz = (v * k for v in FREIGHT_WHEEL_ORIGIN)
-        base_z = r - wz  # [m] base link origin above the floor, standing on its wheels
-        self._wheel_radius = r
-        shell_h = s.height - s.ground_clearance
-        shell = p.createCollisionShape(p.GEOM_CYLINDER, radius=s.radius, height=shell_h,
-                                       collisionFramePosition=[0, 0, s.ground_clearance - base_z + shell_h / 2],
-                                       physicsClientId=c)
-        wheel = p.createCollisionShape(p.GEOM_CYLINDER, radius=r, height=_WHEEL_WIDTH * k,
-                                       collisionFrameOrientation=p.getQuaternionFromEuler([math.pi / 2, 0, 0]),
-                                       physicsClientId=c)
-        caster_r = _CASTER_RADIUS * r
-        caster = p.createCollisionShape(p.GEOM_SPHERE, radius=caster_r, physicsClientId=c)
-        caster_x, caster_z = _CASTER_X * s.radius, caster_r - base_z
-        com = [v * k for v in FREIGHT_BASE_COM]
-        body = p.createMultiBody(
-            baseMass=s.mass, baseCollisionShapeIndex=shell, basePosition=[0, 0, base_z],
-            baseInertialFramePosition=com,
-            linkMasses=[s.wheel_mass, s.wheel_mass, s.caster_mass, s.caster_mass],
-            linkCollisionShapeIndices=[wheel, wheel, caster, caster],
-            linkVisualShapeIndices=[-1] * 4,
-            linkPositions=[[wx, -wy, wz], [wx, wy, wz], [caster_x, 0, caster_z], [-caster_x, 0, caster_z]],
-            linkOrientations=[[0, 0, 0, 1]] * 4,
-            linkInertialFramePositions=[[0, 0, 0]] * 4, linkInertialFrameOrientations=[[0, 0, 0, 1]] * 4,
-            linkParentIndices=[0] * 4,
-            linkJointTypes=[p.JOINT_REVOLUTE, p.JOINT_REVOLUTE, p.JOINT_FIXED, p.JOINT_FIXED],
-            linkJointAxis=[[0, 1, 0], [0, 1, 0], [0, 0, 1], [0, 0, 1]],
-            physicsClientId=c,
-        )
-        self._z = base_z + com[2]  # [m] height of the base's centre of mass at rest
-        self._wheels = {FREIGHT_WHEEL_JOINTS[0]: 0, FREIGHT_WHEEL_JOINTS[1]: 1}
-        p.changeDynamics(body, -1, lateralFriction=s.body_friction,
-                         activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING, physicsClientId=c)
-        for joint in self._wheels.values():
-            p.changeDynamics(body, joint, lateralFriction=s.wheel_friction, physicsClientId=c)
-        for link in (2, 3):
-            p.changeDynamics(body, link, lateralFriction=0.0, spinningFriction=0.0, rollingFriction=0.0,
-                             physicsClientId=c)
-        return body
+        freight = self.world.add_freight(radius=s.radius, height=s.height, ground_clearance=s.ground_clearance,
+                                         scale=s.geometry_scale, mass=s.mass, wheel_mass=s.wheel_mass,
+                                         caster_mass=s.caster_mass, body_friction=s.body_friction,
+                                         wheel_friction=s.wheel_friction)
+        self._wheel_radius = freight.wheel_radius
+        self._z = freight.rest_z
+        self._wheels = dict(freight.wheels)
+        return freight.body
 
     # ------------------------------------------------------------------ physics
 
     def _set_wheel_motors(self, targets: dict[str, float]) -> None:
-        for name, joint in self._wheels.items():
-            p.setJointMotorControl2(self.body, joint, p.VELOCITY_CONTROL, targetVelocity=targets[name],
-                                    force=self.settings.wheel_max_torque, physicsClientId=self.world.client)
+        self.world.set_wheel_velocities(self.body, {joint: targets[name] for name, joint in self._wheels.items()},
+                                        self.settings.wheel_max_torque)
 
     def _state_after(self, start: tuple[float, float, float], v_cmd: float, forces: list[np.ndarray]) -> RobotState:
         """The RobotState after a control step that started at `start` (x, y, heading), asked
@@ -418,11 +358,8 @@ class VelocityRobot:
         """wheel_forces drive: this physics step's wheel and grip forces (pybullet clears them
         after a step)."""
         s = self.settings
-        c = self.world.client
         dt = self.world.physics_dt
-        pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=c)
-        lin, ang = p.getBaseVelocity(self.body, physicsClientId=c)
-        h = _yaw_of(orn)
+        (x, y, z, h), lin, ang = self.world.motion_of(self.body)
         fx, fy = math.cos(h), math.sin(h)
         v = lin[0] * fx + lin[1] * fy
         v_side = -lin[0] * fy + lin[1] * fx
@@ -437,21 +374,21 @@ class VelocityRobot:
         f_side = min(grip, max(-grip, -s.mass * v_side / dt))
         f_fwd = f_l + f_r
         force = [f_fwd * fx - f_side * fy, f_fwd * fy + f_side * fx, 0.0]
-        p.applyExternalForce(self.body, -1, force, list(pos), p.WORLD_FRAME, physicsClientId=c)
-        p.applyExternalTorque(self.body, -1, [0.0, 0.0, (f_r - f_l) * b], p.WORLD_FRAME, physicsClientId=c)
+        self.world.push(self.body, force, [x, y, z])
+        self.world.twist(self.body, [0.0, 0.0, (f_r - f_l) * b])
 
     def _contact_force(self) -> np.ndarray:
         """Net horizontal contact force [N] on the robot's base link from bodies other than the
         floor, after the last physics step: Σ normal force × normal, the normal pointing towards
         the robot (away from the obstacle)."""
         total = np.zeros(2)
-        for cp in p.getContactPoints(bodyA=self.body, physicsClientId=self.world.client):
-            a, b = cp[1], cp[2]
+        for cp in self.world.contact_points(self.body):
+            a, b = cp.body_a, cp.body_b
             mine_is_a = a == self.body
-            if (cp[3] if mine_is_a else cp[4]) != -1:
+            if (cp.link_a if mine_is_a else cp.link_b) != -1:
                 continue  # a wheel or caster, not the base
             if (b if mine_is_a else a) == self._floor:
                 continue
             sign = 1.0 if mine_is_a else -1.0  # the normal is on B, pointing towards A
-            total += sign * cp[9] * np.array([cp[7][0], cp[7][1]])
+            total += sign * cp.normal_force * np.array([cp.normal_on_b[0], cp.normal_on_b[1]])
         return total
