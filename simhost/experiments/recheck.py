@@ -42,6 +42,7 @@ _SEEDS6 = ("--seeds", "0", "1", "2", "3", "4", "5")
 # directory (under docs/results-data) -> the command (after `python -m simhost`) that wrote it
 COMMANDS: dict[str, tuple[str, ...]] = {
     "bench_gl": ("bench", *_GL64),
+    "bench_gl_256": ("bench", "--renderer", "gl", "--size", "256"),
     "bench_velocity_house": ("bench", *_GL64, "--motor", "velocity",
                              "--episodes", "simhost/data/val_velocity_house.json"),
     "bench_velocity_random_published": ("bench", *_GL64, "--motor", "velocity",
