@@ -40,6 +40,9 @@ def run(args: argparse.Namespace) -> int:
         if run_json.get("kind") != "bench":
             raise UsageError(f"senses-compare: {name}: expected a bench directory, got kind {run_json.get('kind')!r}")
     same = {k: (ideal_run.get(k), typical_run.get(k)) for k in ("image_size", "renderer", "frames", "trials", "task")}
+    a, b = same["task"]
+    if isinstance(a, dict) and isinstance(b, dict):  # per motor: the motors both ran
+        same["task"] = ({m: t for m, t in a.items() if m in b}, {m: t for m, t in b.items() if m in a})
     differ = [k for k, (a, b) in same.items() if a != b]
     if differ:
         raise UsageError(f"senses-compare: the two runs differ in more than their senses ({', '.join(differ)})")

@@ -74,6 +74,12 @@ COMMANDS: dict[str, tuple[str, ...]] = {
                                                        "--motor", "velocity", "--size", "256"),
     "conformance_velocity/published_64gl_seeds012345": ("conformance", "--renderer", "gl", *_SEEDS6,
                                                         "--motor", "velocity", "--size", "64"),
+    "senses/sense_sweep_discrete": ("sense-sweep", *_GL64, "--motor", "discrete", "--per-scene", "1", "--trials", "3"),
+    "senses/sense_sweep_velocity_house": ("sense-sweep", *_GL64, "--motor", "velocity", "--per-scene", "1",
+                                          "--trials", "3", "--episodes", "simhost/data/val_velocity_house.json"),
+    "senses/bench_discrete_typical": ("bench", *_GL64, "--motor", "discrete", "--senses", "typical"),
+    "senses/bench_velocity_house_typical": ("bench", *_GL64, "--motor", "velocity", "--senses", "typical",
+                                            "--episodes", "simhost/data/val_velocity_house.json"),
 }
 
 
