@@ -78,6 +78,8 @@ RULES: dict[tuple[str, ...], Rule] = {
                                                          "--out", "results/bench_ray")),
     ("simhost", "scaling"): Rule(args=("--quick", "--workers", "1", "--transports", "inproc",
                                              "--backends", "local")),
+    ("simhost", "sense-sweep"): Rule(args=("--motor", "discrete", "--limit", "1", "--trials", "1", "--frames", "30",
+                                           *EVAL), outputs=("results/sense_sweep/one_in_out.md",)),
     ("simhost", "sweep"): Rule(args=("--trials", "1", "--frames", "60", *EVAL), outputs=("results/sweep/sweep.md",)),
     ("simhost", "report"): Rule(outputs=("results/report/results.md",)),
     ("simhost", "record"): Rule(args=("--trials", "1", "--frames", "30")),

@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from protocol.helpers.atomic_files import write_json
+from protocol.motors import DEFAULT_MOTOR, DISCRETE_MODE, motor_kind
 from protocol.helpers.cli_errors import OneLineParser, run_main
 from simhost.experiments.bench import select_episodes
 from simhost.experiments.jobs import RunSpec, job_from_episode, make_body, plan_for
@@ -26,6 +27,7 @@ from simhost.task.tasks import task_named
 from simhost.transport.inproc import InprocLink
 from simhost.world.camera import CameraSettings
 from simhost.world.engine import WorldSettings
+from simhost.world.motors import sim_motor, sim_motor_names
 from simhost.world.sim_body import SimBodySettings
 
 ODOMETRY = OdometrySettings(pose="dead_reckoning", heading="gyro")
@@ -47,18 +49,18 @@ def unseen_travel(path: list[tuple[float, float]], headings: list[float]) -> flo
 
 def main(argv: list[str] | None = None) -> int:
     p = OneLineParser(prog="python -m docs.investigation.odometry_drift", description=__doc__)
-    p.add_argument("--motor", default="discrete")
+    p.add_argument("--motor", default=DEFAULT_MOTOR, choices=sim_motor_names())
     p.add_argument("--size", type=int, default=64)
     p.add_argument("--renderer", choices=("gl", "tiny"), default="gl")
     p.add_argument("--out", type=Path, default=Path("results/odometry_drift.json"))
     argv = sys.argv[1:] if argv is None else argv
     args = p.parse_args(argv)
     episodes = select_episodes((args.motor,), None, None, per_scene=1)
-    task = task_named("habitat" if args.motor == "discrete" else "igibson_authors")
+    task = task_named(sim_motor(args.motor).task)
     run = RunSpec("full", {"variant": "full"}, max_trials=1, stop_when_learnt=False)
     rows = []
     for name, senses in SETTINGS.items():
-        if args.motor != "discrete" and name == "sliding off":
+        if motor_kind(args.motor).mode != DISCRETE_MODE and name == "sliding off":  # sliding is the discrete robot's
             continue
         body = SimBodySettings(motor=args.motor, camera=CameraSettings(args.size, args.size), senses=senses,
                                world=WorldSettings(renderer=args.renderer))

@@ -41,6 +41,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                         " default: the standard validation sets")
     p.add_argument("--per-scene", type=positive_int, default=1, metavar="N",
                    help="the first N episodes of every scene (default 1)")
+    p.add_argument("--limit", type=positive_int, default=None, metavar="N",
+                   help="of those, the first N per robot (a quick look)")
     add_frames_option(p)
     add_trials_option(p, TRIALS, help=f"trials of the full model per episode (default {TRIALS})")
     add_agent_option(p, owned=RUN_OWNED_SETTINGS)
@@ -52,7 +54,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.senses != "ideal" or args.sense:
         raise UsageError("sense-sweep: --senses/--sense: the sweep sets the senses itself")
-    episodes = select_episodes(motors_from(args), args.episodes, None, args.per_scene)
+    episodes = select_episodes(motors_from(args), args.episodes, args.limit, args.per_scene)
     if not episodes:
         raise UsageError("sense-sweep: no episodes selected")
     motors = sorted({e.motor for e in episodes})
@@ -67,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
                                              key=f"{motor}/{senses_key(senses.changes())}/{e.episode_id}", keep_paths=False))
     source = str(args.episodes.resolve()) if args.episodes else "standard validation sets (simhost/data/val_*.json)"
     results = ResultsLog(args.out, {"kind": "sense_sweep", "episodes": source, "per_scene": args.per_scene,
+                                    **({"limit": args.limit} if args.limit else {}),
                                     "trials": args.trials, "renderer": renderer_from(args), "image_size": args.size,
                                     **({"task": args.task} if args.task else {}),
                                     **({"frames": args.frames} if args.frames else {}),

@@ -83,7 +83,7 @@ def test_every_channel_decodes_by_its_schema_and_matches_the_run(run: dict) -> N
     keys = Keys(ROBOT)
     raw = {keys.frame, keys.cmd, keys.control, keys.telemetry}
     foxglove = {f"/{ROBOT}/camera", "/tf", f"/{ROBOT}/path", f"/{ROBOT}/goal", "/scene", f"/{ROBOT}/mb",
-                f"/{ROBOT}/events"}
+                f"/{ROBOT}/events", f"/{ROBOT}/true_path"}
     assert set(channels) == raw | foxglove
     records = run["records"]
     assert len(records) == TRIALS

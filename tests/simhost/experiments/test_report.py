@@ -46,7 +46,7 @@ def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
     done = subprocess.run(
         [sys.executable, "-m", "simhost", "--log-level", "WARNING", "report",
          "--bench", str(data / "bench_velocity_house"), "--bench", str(data / "bench_velocity_random_published"),
-         "--bench", str(data / "bench_gl"),
+         "--bench", str(data / "bench_gl"), "--bench", str(data / "bench_gl_256"),
          "--bench", str(data / "bench"), "--bench", str(data / "bench_velocity_random"),
          "--sweep", str(data / "sweep_a2solved_published_gl"), "--sweep", str(data / "sweep_published_gl"),
          "--sweep", str(data / "sweep_a2solved_published"), "--sweep", str(data / "sweep_house"),
@@ -73,14 +73,14 @@ def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
                  "bench_velocity_random_fig3_variants.png", "## The full model against the authors' own agents",
                  "full, mean (min–max) of 6 seeds", "The velocity full model by trial", "mbcx profile",
                  "`pn_mapping` = `\"squared\"`",
-                 "256 px frames (gl camera)", "64 px frames (gl camera)", "64 × 64 px frames",
+                 "256 px frames (gl camera)", "64 px frames (gl camera)", "64 × 64 px frames", "256 × 256 px frames",
                  "Dataset: simhost/data/val_velocity_house.json",
                  "the OL run's first trials on all 105 episodes", "by construction, not a finding"):
         assert text in report, text
     # Each robot table leads with what is not picked by outcome: A1, A2 and the 20 trials.
-    assert report.count("**Not picked by outcome**") == 7
-    assert report.count("| | A1 | A2 | 1 (first) | 2 |") == 7 and report.count(" 20 (OL) |") == 7
-    assert report.count("The first trial against A2, paired over the 105 episodes.") == 7
+    assert report.count("**Not picked by outcome**") == 9
+    assert report.count("| | A1 | A2 | 1 (first) | 2 |") == 9 and report.count(" 20 (OL) |") == 9
+    assert report.count("The first trial against A2, paired over the 105 episodes.") == 9
     # Our figures are the committed report's. Compare variant, SR, SPL and collisions of every
     # table row (the paper's columns come from simhost/data/paper_results.json).
     def our_columns(text: str) -> list[list[str]]:
@@ -89,5 +89,5 @@ def test_the_committed_results_regenerate_the_report(tmp_path) -> None:
         return [[cell.strip() for cell in row] for row in rows]
 
     committed = our_columns((root / "docs" / "results.md").read_text())
-    assert len(committed) == 7 * 6  # seven robot tables (five benches)
+    assert len(committed) == 9 * 6  # nine robot tables (six benches)
     assert our_columns(report) == committed
