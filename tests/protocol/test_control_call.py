@@ -20,11 +20,14 @@ from tests.processes import new_endpoint
 START = EpisodeStart(episode_id="ep", goal=(1.0, 2.0), success_radius=0.2, max_frames=10, motor="velocity")
 
 
-def _controller(endpoint: str, queryable_after_s: float, answer: str, received: list, stop: threading.Event) -> None:
-    """A stand-in controller: its token at once, its control queryable `queryable_after_s` later."""
+def _controller(endpoint: str, queryable_after_s: float, answer: str, received: list, stop: threading.Event,
+                linked: threading.Event) -> None:
+    """A stand-in controller: its token at once, its control queryable `queryable_after_s` after the
+    body has seen the token (however long a loaded machine takes to get there)."""
     keys = Keys("robot0")
     with open_session(ZenohSettings(listen=(endpoint,))) as session:
         token = declare_alive(session, keys.alive_controller)
+        linked.wait(30.0)
         stop.wait(queryable_after_s)
 
         def on_query(query) -> None:
@@ -43,16 +46,18 @@ def _controller(endpoint: str, queryable_after_s: float, answer: str, received: 
 @contextlib.contextmanager
 def _linked(queryable_after_s: float, answer: str, control_timeout_s: float = 5.0):
     """A body's link to a stand-in controller, once its token is seen; (link, what it received)."""
-    endpoint, received, stop = new_endpoint(), [], threading.Event()
-    thread = threading.Thread(target=_controller, args=(endpoint, queryable_after_s, answer, received, stop))
+    endpoint, received, stop, linked = new_endpoint(), [], threading.Event(), threading.Event()
+    thread = threading.Thread(target=_controller, args=(endpoint, queryable_after_s, answer, received, stop, linked))
     thread.start()
     try:
         settings = RobotLinkSettings(zenoh=ZenohSettings(connect=(endpoint,)), wait_controller_s=20.0,
                                      control_timeout_s=control_timeout_s)
         with RobotLink(settings) as link:
             link.wait_for_controller()
+            linked.set()
             yield link, received
     finally:
+        linked.set()
         stop.set()
         thread.join(timeout=30.0)
 
