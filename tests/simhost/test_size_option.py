@@ -4,26 +4,16 @@ work starts."""
 
 from __future__ import annotations
 
-import argparse
 import re
-import importlib
 
 import pytest
 
-from protocol.helpers.cli_errors import OneLineParser, UsageError
-from simhost.__main__ import COMMANDS
+from protocol.helpers.cli_errors import UsageError
+from tests.simhost.commands import commands_with
 
 
 def _commands_with_size() -> list[str]:
-    found = []
-    for name in COMMANDS:
-        parser = OneLineParser(prog="simhost")
-        importlib.import_module(f"simhost.cli.{name}").add_parser(parser.add_subparsers(dest="command"))
-        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-        command = next(iter(sub.choices))
-        if any("--size" in a.option_strings for a in sub.choices[command]._actions):
-            found.append(command)
-    return found
+    return commands_with("--size")
 
 
 def test_the_frame_size_commands_are_found() -> None:

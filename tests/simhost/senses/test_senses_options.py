@@ -4,33 +4,20 @@ work starts; a resume into a results directory made with other senses is refused
 
 from __future__ import annotations
 
-import argparse
-import importlib
 
 import pytest
 
-from protocol.helpers.cli_errors import OneLineParser, UsageError
-from simhost.__main__ import COMMANDS, main
-
-
-def _commands_with(option: str) -> list[str]:
-    found = []
-    for name in COMMANDS:
-        parser = OneLineParser(prog="simhost")
-        importlib.import_module(f"simhost.cli.{name}").add_parser(parser.add_subparsers(dest="command"))
-        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-        command = next(iter(sub.choices))
-        if any(option in a.option_strings for a in sub.choices[command]._actions):
-            found.append(command)
-    return found
+from protocol.helpers.cli_errors import UsageError
+from simhost.__main__ import main
+from tests.simhost.commands import commands_with
 
 
 def test_every_command_that_runs_a_body_takes_the_senses() -> None:
-    assert set(_commands_with("--size")) <= set(_commands_with("--senses"))
-    assert {"run", "bench", "sweep", "conformance", "record", "soak", "kinematic", "fleet"} <= set(_commands_with("--senses"))
+    assert set(commands_with("--size")) <= set(commands_with("--senses"))
+    assert {"run", "bench", "sweep", "conformance", "record", "soak", "kinematic", "fleet"} <= set(commands_with("--senses"))
 
 
-WITH_OUT = set(_commands_with("--out"))
+WITH_OUT = set(commands_with("--out"))
 BAD = [
     (["--senses", "perfect"], "--senses: expected one of"),
     (["--senses", "/nonexistent/senses.json"], "--senses /nonexistent/senses.json: cannot read it"),
@@ -40,7 +27,7 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("command", sorted(set(_commands_with("--senses")) - {"sense-sweep"}))
+@pytest.mark.parametrize("command", sorted(set(commands_with("--senses")) - {"sense-sweep"}))
 @pytest.mark.parametrize("argv,message", BAD)
 def test_bad_senses_are_refused_naming_what_is_wrong(command: str, argv: list[str], message: str, tmp_path) -> None:
     with pytest.raises(UsageError, match=message):
