@@ -16,7 +16,7 @@ from pathlib import Path
 from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import UsageError
 
-from protocol.motors import DEFAULT_MOTOR
+from simhost.cli.soak import SOAK_MOTOR
 from simhost.cli.options import (add_camera_options, add_frames_option, add_senses_options, add_trials_option,
                                  renderer_from, senses_from)
 from simhost.perf.fleet import FleetSettings, format_fleet, format_scaling, run_fleet
@@ -48,7 +48,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    senses_from(args, DEFAULT_MOTOR)  # checked before any pair starts (the pairs run the default motor)
+    senses_from(args, SOAK_MOTOR)  # checked before any pair starts, for the robot its soak pairs run
     results = []
     for n in args.robots:
         try:

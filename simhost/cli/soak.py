@@ -21,12 +21,14 @@ from simhost.cli.options import (add_agent_option, add_camera_options, add_sense
 from simhost.perf.soak import SoakSettings, format_summary, run_soak
 
 
+SOAK_MOTOR = "velocity"  # the robot a soak (and each fleet pair) runs unless told
+
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("soak", help="real time for N minutes: memory, latency and misses per minute",
                             description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--minutes", type=float, default=60.0, help="[min] episodes start until this much time has passed")
     p.add_argument("--window", type=float, default=60.0, help="[s] one report per window")
-    add_motor_option(p, default="velocity")
+    add_motor_option(p, default=SOAK_MOTOR)
     add_task_option(p)
     add_frames_option(p, default=SoakSettings.max_frames, help=f"max frames per trial (default {SoakSettings.max_frames}:"
                                                                " 15 s at 30 Hz)")
