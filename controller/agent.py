@@ -110,6 +110,7 @@ class Agent:
         self._uses_escape = s.uses_escape
         self._turn = math.radians(s.discrete_turn_deg)
         self._rules = s.for_motor(motor)
+        self._filled: dict[str, AgentSettings] = {motor: self._rules}  # for_motor, once per motor kind
         self._mb = MushroomBody(self._rules, motor)
         self._other_arenas: dict[tuple, MushroomBody] = {}  # built for another motor's rules (start_episode)
         self._vision = Vision(self._rules, motor)
@@ -142,6 +143,7 @@ class Agent:
         self._float32_compass = r.rule("compass_float32")
         self._mode_edges = r.rule("learning_events") == "mode_edges"
         self._end_side_rule = r.rule("escape_end_side")
+        self._head_on_goal_side = r.rule("head_on_side") == "goal_side"
         self._phi_in_escape = r.rule("phi_during_escape")
         self._phi_flip = r.rule("phi_goal_behind_flip")
 
@@ -169,7 +171,9 @@ class Agent:
         radius = float(success_radius)
         if not (math.isfinite(radius) and radius > 0.0):
             raise ValueError(f"success_radius: expected finite > 0 m, got {success_radius!r}")
-        rules = self.settings.for_motor(motor)
+        rules = self._filled.get(motor)
+        if rules is None:
+            rules = self._filled[motor] = self.settings.for_motor(motor)
         if rules != self._rules:
             arena, current = _arena_key(rules), _arena_key(self._rules)
             if arena != current:
@@ -318,14 +322,19 @@ class Agent:
         dan = [0, 0]
         esc = self._escape
         if obs.collision_hit:
-            plan = cx.plan_escape(t, obs.collision_direction, obs.heading, self._escape_rules)
+            head_on_side = (cx.head_on_escape_side(theta_goal, obs.heading)
+                            if self._head_on_goal_side and cx.is_head_on(obs.collision_direction, obs.heading)
+                            else None)
+            plan = cx.plan_escape(t, obs.collision_direction, obs.heading, self._escape_rules, head_on_side)
             if self._mode_edges:
                 if esc is None:
-                    side = cx.push_side(obs.collision_direction, obs.heading)
+                    side = (head_on_side if head_on_side is not None
+                            else cx.push_side(obs.collision_direction, obs.heading))
                     if side is not None:
                         dan[side] = 1
             else:
-                dan[cx.collision_side(obs.collision_direction, obs.heading)] = 1  # ipsilateral
+                dan[head_on_side if head_on_side is not None
+                    else cx.collision_side(obs.collision_direction, obs.heading)] = 1  # ipsilateral
             self._escape = plan
             return dan, None
         if esc is None:

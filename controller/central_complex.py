@@ -40,6 +40,9 @@ from protocol.motors import VELOCITY_MODE
 
 HALF_PI = 0.5 * math.pi
 _DEG_EPS = 1e-9  # [deg] guards floor() against radian→degree rounding (e.g. 109.999…)
+# [rad] |ρ| this close to π is the head-on tie: a bumper zone's centre turned into the world frame
+# and back lands within float64 rounding of it; a measured contact direction never does.
+HEAD_ON_TOLERANCE = 1e-9
 
 
 def goal_direction(x: float, y: float, goal_x: float, goal_y: float) -> float:
@@ -78,9 +81,26 @@ def collision_side(gamma_c: float, sigma: float) -> int:
 
 def escape_tangent(gamma_c: float, sigma: float) -> float:
     """γ_e ⊥ γ_c with |γ_e − σ| < π/2 (ties: the left one, see module docstring) [rad]."""
-    if wrap_angle(gamma_c - sigma) >= 0.0:
-        return wrap_angle(gamma_c - HALF_PI)
-    return wrap_angle(gamma_c + HALF_PI)
+    return tangent_away_from(gamma_c, collision_side(gamma_c, sigma))
+
+
+def tangent_away_from(gamma_c: float, side: int) -> float:
+    """γ_e ⊥ γ_c turning away from an obstacle on ``side``: obstacle RIGHT → γ_c − π/2 [rad]."""
+    return wrap_angle(gamma_c - HALF_PI) if side == RIGHT else wrap_angle(gamma_c + HALF_PI)
+
+
+def is_head_on(gamma_c: float, sigma: float) -> bool:
+    """The push is straight back along the heading (|ρ| = π within ``HEAD_ON_TOLERANCE``): the
+    contact gives no side, as every contact on a bumper's centre zone does."""
+    return math.pi - abs(wrap_angle(gamma_c - sigma)) <= HEAD_ON_TOLERANCE
+
+
+def head_on_escape_side(theta_goal: float, sigma: float) -> int | None:
+    """``head_on_side="goal_side"`` (the mbcx profile, docs/model-choices.md): the side a head-on
+    tie books the obstacle on, opposite the goal's bearing, so that the escape turns towards the
+    goal; None when the goal is exactly ahead or behind (the tie's own side stands)."""
+    side = goal_side(theta_goal, sigma)
+    return None if side is None else 1 - side
 
 
 def discrete_escape_frames(gamma_c: float, sigma: float, turn_deg: float = 10.0) -> int:
@@ -195,14 +215,20 @@ def escape_length(gamma_c: float, sigma: float, rules: EscapeRules) -> int:
     return n if n > 0 else (1 if rules.glancing else 0)
 
 
-def plan_escape(t_c: int, gamma_c: float, sigma: float, rules: EscapeRules) -> EscapePlan | None:
-    """The escape a collision at frame t_c starts (None when it has no frames)."""
+def plan_escape(t_c: int, gamma_c: float, sigma: float, rules: EscapeRules,
+                side: int | None = None) -> EscapePlan | None:
+    """The escape a collision at frame t_c starts (None when it has no frames). ``side`` books
+    the obstacle on a side other than the push's (the ``head_on_side`` rule; perpendicular
+    tangents only)."""
     frames = escape_length(gamma_c, sigma, rules)
     if frames <= 0:
         return None
-    tangent = authors_tangent if rules.tangent == "authors" else escape_tangent
-    return EscapePlan(t_c, wrap_angle(gamma_c), tangent(gamma_c, sigma), frames,
-                      collision_side(gamma_c, sigma))
+    if side is None:
+        side = collision_side(gamma_c, sigma)
+        gamma_e = authors_tangent(gamma_c, sigma) if rules.tangent == "authors" else escape_tangent(gamma_c, sigma)
+    else:
+        gamma_e = tangent_away_from(gamma_c, side)
+    return EscapePlan(t_c, wrap_angle(gamma_c), gamma_e, frames, side)
 
 
 def motor_discrete(delta_sigma: float, turn_rad: float) -> str:

@@ -281,3 +281,26 @@ def test_an_arena_kept_for_the_other_motor_behaves_as_a_new_one(frames):
     assert again == first_discrete == episode(Agent(settings, motor="discrete"), "discrete")
     assert velocity == episode(Agent(settings, motor="velocity"), "velocity")
     assert any(o.learned != (0, 0) for o in again)  # the episodes learned: memory was there to reset
+
+
+@pytest.mark.parametrize("goal_y, escape_turn, booked", [(30.0, "left", (0, 1)), (-30.0, "right", (1, 0))])
+def test_head_on_side_goal_side_escapes_towards_the_goal(frames, goal_y, escape_turn, booked):
+    # a bumper's centre zone: the push straight back along the heading (the exact tie); the escape
+    # steers to its tangent (rule 3), so its first frame turns the way it escapes
+    for rule, want_turn, want_dan in (("push", "left", (0, 1)), ("goal_side", escape_turn, booked)):
+        agent = Agent(AgentSettings(profile="paper", head_on_side=rule, escape_shape="tangent"), motor="discrete")
+        agent.start_episode((100.0, goal_y), 0.2, "discrete")
+        agent.start_trial(1)
+        out = run(agent, frames, 12, {10: PI})
+        assert out[10].learned == want_dan and out[10].mode == "escape"
+        assert out[11].action == want_turn, rule
+
+
+def test_head_on_side_leaves_every_other_collision_alone(frames):
+    outs = []
+    for rule in ("push", "goal_side"):
+        agent = Agent(AgentSettings(profile="paper", head_on_side=rule), motor="discrete")
+        agent.start_episode((100.0, -30.0), 0.2, "discrete")
+        agent.start_trial(1)
+        outs.append(run(agent, frames, 40, {10: PI - 0.01, 25: LEFT_HIT}))
+    assert outs[0] == outs[1]

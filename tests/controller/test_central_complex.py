@@ -244,3 +244,39 @@ def test_action_filter_is_a_setting_off_by_default() -> None:
     assert AgentSettings.from_mapping({"discrete_action_filter": "published"}).discrete_action_filter == "break_turn_loops"
     with pytest.raises(ValueError, match="discrete_action_filter"):
         AgentSettings.from_mapping({"discrete_action_filter": "always"})
+
+
+@pytest.mark.parametrize("heading", [0.0, 0.3, -2.9, PI, 1e-7])
+def test_a_bumper_zone_centre_is_the_head_on_tie(heading):
+    # a centre zone's report: the zone's bearing 0 turned into the world with the heading, + π
+    gamma_c = cx.wrap_angle(heading + 0.0 + PI)
+    assert cx.is_head_on(gamma_c, heading)
+    assert not cx.is_head_on(cx.wrap_angle(gamma_c + 1e-6), heading)  # a measured direction near it
+    assert not cx.is_head_on(cx.wrap_angle(heading + PI - 30 * DEG), heading)  # Kobuki's side zone edge
+
+
+def test_head_on_escape_side_turns_towards_the_goal():
+    # goal 40° to the left: the obstacle is booked on the right, and the escape turns left
+    side = cx.head_on_escape_side(40 * DEG, 0.0)
+    assert side == RIGHT
+    assert cx.tangent_away_from(PI, side) == pytest.approx(PI / 2)
+    side = cx.head_on_escape_side(-40 * DEG, 0.0)
+    assert side == LEFT
+    assert cx.tangent_away_from(PI, side) == pytest.approx(-PI / 2)
+    assert cx.head_on_escape_side(0.0, 0.0) is None  # goal dead ahead: no side to prefer
+
+
+def test_plan_escape_with_a_side_keeps_the_push_and_its_length():
+    rules = cx.EscapeRules(mode="discrete", tau_c_velocity=15, turn_deg=10.0, countdown="tau_c",
+                           glancing=False, tangent="perpendicular")
+    own = cx.plan_escape(3, PI, 0.0, rules)
+    given = cx.plan_escape(3, PI, 0.0, rules, side=LEFT)
+    assert (own.side, given.side) == (RIGHT, LEFT)
+    assert own.gamma_e == pytest.approx(PI / 2) and given.gamma_e == pytest.approx(-PI / 2)
+    assert (given.t_c, given.gamma_c, given.frames) == (own.t_c, own.gamma_c, own.frames)
+    # without a side it is the escape of before, tangent for tangent
+    for gamma_c in (PI - 0.2, -PI / 2 - 0.1, 2.0):
+        plan = cx.plan_escape(0, gamma_c, 0.0, rules)
+        if plan is not None:
+            assert plan.gamma_e == cx.escape_tangent(gamma_c, 0.0)
+            assert plan.side == cx.collision_side(gamma_c, 0.0)
