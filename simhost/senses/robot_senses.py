@@ -14,8 +14,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from protocol.capture import Capture
+from protocol.declared_senses import DeclaredSenses
 from protocol.messages import Collision
 from simhost.senses.bumpers import sensed_collision
+from simhost.senses.declared import declared_senses
 from simhost.senses.camera import CameraSense
 from simhost.senses.odometry import Odometry, PlanarPose
 from simhost.senses.settings import SenseSettings
@@ -51,6 +53,19 @@ class RobotSenses:
         self.odometry = Odometry(settings.odometry, wheelbase)
         self.camera = CameraSense(settings.camera)
         self._truth: Truth | None = None
+        self._latest: Capture | None = None
+
+    @property
+    def latest(self) -> Capture:
+        """The last capture (a body's `sense()`): what the robot measures now."""
+        if self._latest is None:
+            raise RuntimeError("sense: reset() the body first")
+        return self._latest
+
+    @property
+    def declared(self) -> DeclaredSenses:
+        """What a body with these senses declares (`EpisodeStart.senses`), in a robot adapter's words."""
+        return declared_senses(self.settings)
 
     def reset(self, truth: Truth, render: np.ndarray, episode: str, trial: int) -> Capture:
         """A trial starts with the robot at the episode's start (odometry reset there); its first capture."""
@@ -73,5 +88,6 @@ class RobotSenses:
     def _capture(self, truth: Truth, pose: PlanarPose, render: np.ndarray) -> Capture:
         collision = sensed_collision(self.settings.bumpers, truth.collision, truth.heading, pose[2])
         out = self.camera.capture(render)
-        return Capture(image=out.image, x=pose[0], y=pose[1], heading=pose[2], collision=collision,
-                       dropped=out.dropped)
+        self._latest = Capture(image=out.image, x=pose[0], y=pose[1], heading=pose[2], collision=collision,
+                               dropped=out.dropped)
+        return self._latest

@@ -17,7 +17,6 @@ from protocol.messages import CONTROL_HZ, Collision, Command
 from protocol.motors import DEFAULT_MOTOR, DISCRETE_MODE, motor_kind
 from simhost.senses.actuation import CommandDelay, DiscreteActuation
 from protocol.declared_senses import DeclaredSenses
-from simhost.senses.declared import declared_senses
 from simhost.senses.robot_senses import RobotSenses, Truth
 from simhost.senses.settings import SenseSettings
 from simhost.world.camera import CameraSettings
@@ -76,7 +75,6 @@ class KinematicRobot:
         self._senses = RobotSenses(settings.senses, 2.0 * settings.radius, 1.0 / settings.control_hz, settings.seed)
         self._executed = DiscreteActuation(settings.senses.actuation)
         self._delay = CommandDelay(settings.senses.actuation)
-        self._capture: Capture | None = None
         self._drove: float | None = None
 
     def reset(self, x: float, y: float, yaw: float, episode: str = "", trial: int = 1) -> None:
@@ -84,7 +82,7 @@ class KinematicRobot:
         self.collision = Collision(hit=False)
         self._executed.reset(self.settings.seed, episode, trial)
         self._delay.reset()
-        self._capture = self._senses.reset(self.truth(), self.render(), episode, trial)
+        self._senses.reset(self.truth(), self.render(), episode, trial)
 
     # --- motion ----------------------------------------------------------------------------------
 
@@ -121,7 +119,7 @@ class KinematicRobot:
     def step(self, command: Command | None) -> None:
         self._drove = None  # the discrete step's translation direction (relative to the heading), set by _act
         self._act(command)
-        self._capture = self._senses.step(self.truth(), self.render(), self._drove)
+        self._senses.step(self.truth(), self.render(), self._drove)
 
     def _act(self, command: Command | None) -> None:
         s = self.settings
@@ -186,14 +184,12 @@ class KinematicRobot:
 
     def sense(self) -> Capture:
         """What the robot measures now (the frame's content)."""
-        if self._capture is None:
-            raise RuntimeError("sense: reset() the robot first")
-        return self._capture
+        return self._senses.latest
 
     @property
     def declared_senses(self) -> DeclaredSenses:
         """What this body declares it senses (`EpisodeStart.senses`), in a robot adapter's words."""
-        return declared_senses(self.settings.senses)
+        return self._senses.declared
 
     def truth(self) -> Truth:
         """The world as it is now: the true pose and the true contact of the last step."""

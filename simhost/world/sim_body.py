@@ -21,7 +21,6 @@ from protocol.messages import Collision, Command
 from protocol.motors import DEFAULT_MOTOR, DISCRETE_MODE
 from simhost.senses.actuation import CommandDelay, DiscreteActuation
 from protocol.declared_senses import DeclaredSenses
-from simhost.senses.declared import declared_senses
 from simhost.senses.robot_senses import RobotSenses, Truth
 from simhost.senses.settings import SenseSettings, senses_from_dict
 from simhost.world.motors import sim_motor
@@ -104,7 +103,6 @@ class SimBody:
         self.robot = record.robot(self.world, robot, settings.seed)
         self._initial = self.world.save_state()
         self._truth = Truth(0.0, 0.0, 0.0)
-        self._capture: Capture | None = None
         self._resets = 0
         actuation = settings.senses.actuation
         self._senses = RobotSenses(settings.senses, robot.wheelbase, 1.0 / self.control_hz, settings.seed)
@@ -127,7 +125,7 @@ class SimBody:
         self._executed.reset(self.settings.seed, episode, trial)
         self._delay.reset()
         self._truth = Truth(*self.robot.pose())
-        self._capture = self._senses.reset(self._truth, self._render(), episode, trial)
+        self._senses.reset(self._truth, self._render(), episode, trial)
 
     def step(self, command: Command | None) -> None:
         stopped = command is None or command.action == "stop"
@@ -143,18 +141,16 @@ class SimBody:
         c = state.collision
         self._truth = Truth(*self.robot.pose(), collision=Collision(hit=c.hit, direction=c.direction, force=c.force))
         # the discrete robot's odometry reads the step its motors executed (translation, then turn)
-        self._capture = self._senses.step(self._truth, self._render(), self.robot.drove if self._discrete else None)
+        self._senses.step(self._truth, self._render(), self.robot.drove if self._discrete else None)
 
     def sense(self) -> Capture:
         """What the robot measures now: the frame's content (module doc)."""
-        if self._capture is None:
-            raise RuntimeError("sense: reset() the body first")
-        return self._capture
+        return self._senses.latest
 
     @property
     def declared_senses(self) -> DeclaredSenses:
         """What this body declares it senses (`EpisodeStart.senses`), in a robot adapter's words."""
-        return declared_senses(self.settings.senses)
+        return self._senses.declared
 
     def truth(self) -> Truth:
         """The world as it is now: the true pose and the true contact of the last step."""
