@@ -128,6 +128,7 @@ class Agent:
         self._t = -1
         self._phi = 0.0
         self._escape: cx.EscapePlan | None = None
+        self._next_head_on_side = RIGHT  # rule M1 "alternate" (start_trial)
 
     def _configure(self, motor: str) -> None:
         """Read the filled-in rules for ``motor`` into plain attributes (the per-frame path)."""
@@ -143,7 +144,7 @@ class Agent:
         self._float32_compass = r.rule("compass_float32")
         self._mode_edges = r.rule("learning_events") == "mode_edges"
         self._end_side_rule = r.rule("escape_end_side")
-        self._head_on_goal_side = r.rule("head_on_side") == "goal_side"
+        self._head_on_rule = r.rule("head_on_side")
         self._phi_in_escape = r.rule("phi_during_escape")
         self._phi_flip = r.rule("phi_goal_behind_flip")
 
@@ -206,6 +207,7 @@ class Agent:
         self._t = -1
         self._phi = 0.0
         self._escape = None
+        self._next_head_on_side = cx.collision_side(math.pi, 0.0)  # rule M1 "alternate": the tie's side first
         self._last_action, self._action_run = None, 0
         self._mb.reset_history()
 
@@ -322,9 +324,7 @@ class Agent:
         dan = [0, 0]
         esc = self._escape
         if obs.collision_hit:
-            head_on_side = (cx.head_on_escape_side(theta_goal, obs.heading)
-                            if self._head_on_goal_side and cx.is_head_on(obs.collision_direction, obs.heading)
-                            else None)
+            head_on_side = self._head_on_side(obs, theta_goal)
             plan = cx.plan_escape(t, obs.collision_direction, obs.heading, self._escape_rules, head_on_side)
             if self._mode_edges:
                 if esc is None:
@@ -345,6 +345,18 @@ class Agent:
         if j >= esc.frames:
             self._escape = None
         return dan, (esc if ends_here else None)
+
+    def _head_on_side(self, obs: Observation, theta_goal: float) -> int | None:
+        """Rule M1: the side a head-on push (a bumper's centre zone) books the obstacle on, None for
+        the push's own side: "goal_side" escapes towards the goal; "alternate" takes the tie's
+        side first, then the other side at each head-on hit of the trial."""
+        if self._head_on_rule == "push" or not cx.is_head_on(obs.collision_direction, obs.heading):
+            return None
+        if self._head_on_rule == "goal_side":
+            return cx.head_on_escape_side(theta_goal, obs.heading)
+        side = self._next_head_on_side
+        self._next_head_on_side = 1 - side
+        return side
 
     def _fire_end_side(self, dan: list[int], esc: cx.EscapePlan, theta_goal: float, sigma: float,
                        phi: float) -> None:

@@ -65,7 +65,7 @@ PN_MAPPINGS = ("squared", "uint8_wrap", "signed")
 LEARNING_EVENTS = ("every_collision", "mode_edges")
 ESCAPE_END_SIDES = ("contralateral", "steering_error", "goal_side")
 TANGENT_FORMULAS = ("perpendicular", "authors")
-HEAD_ON_SIDES = ("push", "goal_side")
+HEAD_ON_SIDES = ("push", "goal_side", "alternate")
 
 # Legacy rule values, spelt by their source: (setting, legacy value) -> today's value.
 LEGACY_VALUES: dict[tuple[str, Any], str] = {
@@ -126,7 +126,7 @@ class AgentSettings:
     tangent_formula: str | None = None  # V5 (a bug of theirs): "perpendicular" | "authors"
     phi_during_escape: bool | None = None  # V5: φ added to the escape target
     phi_goal_behind_flip: bool | None = None  # V6: φ changes sign when the goal is behind
-    head_on_side: str | None = None  # M1: a head-on push's side: "push" (the tie's) | "goal_side" (escape towards the goal)
+    head_on_side: str | None = None  # M1: a head-on push's side: "push" (the tie's) | "goal_side" | "alternate" (central_complex.py)
 
     def __post_init__(self) -> None:
         _check_choice("variant", self.variant, VARIANTS)

@@ -39,7 +39,7 @@ from simhost.world.engine import WorldSettings
 from simhost.world.motors import sim_motor, sim_motor_names
 from simhost.world.sim_body import SimBodySettings
 
-RULES = ("push", "goal_side")
+RULES = ("push", "goal_side", "alternate")
 BOOTSTRAP_DRAWS = 2000
 
 
@@ -63,8 +63,8 @@ def summarise(lines: list[dict], motor: str, cells: dict[str, SenseSettings]) ->
         by_rule = {rule: [ln for ln in lines if ln["key"].startswith(f"{motor}/{rule}/{senses_key(senses.changes())}/")]
                    for rule in RULES}
         first = {rule: {ln["episode"]: ln for ln in mine if ln["trial"] == 1} for rule, mine in by_rule.items()}
-        paired = sorted(set(first["push"]) & set(first["goal_side"]))
         for rule, mine in by_rule.items():
+            paired = sorted(set(first["push"]) & set(first[rule]))
             if not mine:
                 continue
             last = max(ln["trial"] for ln in mine)
@@ -75,9 +75,9 @@ def summarise(lines: list[dict], motor: str, cells: dict[str, SenseSettings]) ->
                    "spl_last": statistics.fmean(ln["spl"] for ln in mine if ln["trial"] == last),
                    "sr": statistics.fmean(ln["success"] for ln in mine),
                    "collisions": statistics.fmean(ln["collisions"] for ln in mine)}
-            if rule == "goal_side" and paired:
-                spl = [first["goal_side"][e]["spl"] - first["push"][e]["spl"] for e in paired]
-                every = [statistics.fmean(ln["spl"] for ln in by_rule["goal_side"] if ln["episode"] == e)
+            if rule != "push" and paired:
+                spl = [first[rule][e]["spl"] - first["push"][e]["spl"] for e in paired]
+                every = [statistics.fmean(ln["spl"] for ln in by_rule[rule] if ln["episode"] == e)
                          - statistics.fmean(ln["spl"] for ln in by_rule["push"] if ln["episode"] == e) for e in paired]
                 row["paired_episodes"] = len(paired)
                 row["spl_first_minus_push"] = statistics.fmean(spl)
@@ -86,7 +86,7 @@ def summarise(lines: list[dict], motor: str, cells: dict[str, SenseSettings]) ->
                 row["spl_all_trials_minus_push_95"] = paired_interval(every)
                 row["identical_lines"] = sum(
                     1 for e in paired for t in range(1, last + 1)
-                    if _outcome(by_rule["goal_side"], e, t) == _outcome(by_rule["push"], e, t) is not None)
+                    if _outcome(by_rule[rule], e, t) == _outcome(by_rule["push"], e, t) is not None)
             rows.append(row)
     return rows
 
@@ -104,6 +104,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=Path, default=None, help="an episode file; default the standard set")
     p.add_argument("--per-scene", type=int, default=2)
     p.add_argument("--trials", type=int, default=3)
+    p.add_argument("--rules", nargs="+", choices=RULES, default=list(RULES),
+                   help="the rules to run (push first: the others are paired with it); the summary reads every"
+                        " rule the directory holds")
     p.add_argument("--size", type=int, default=64)
     p.add_argument("--renderer", choices=("gl", "tiny"), default="gl")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
@@ -119,14 +122,14 @@ def main(argv: list[str] | None = None) -> int:
                           max_trials=args.trials, stop_when_learnt=False) for rule in RULES}
     jobs = [job_from_episode(e, "head_on_side", (runs[rule],), task, dataclasses.replace(body, senses=senses),
                              key=f"{args.motor}/{rule}/{senses_key(senses.changes())}/{e.episode_id}", keep_paths=False)
-            for senses in cells.values() for e in episodes for rule in RULES]  # pairs side by side: a partial run is paired
+            for senses in cells.values() for e in episodes for rule in args.rules]  # pairs side by side: a partial run is paired
     results = ResultsLog(args.out, {"kind": "head_on_side", "motor": args.motor, "per_scene": args.per_scene,
                                     "episodes": str(args.episodes) if args.episodes else "standard validation set",
                                     "trials": args.trials, "renderer": args.renderer, "image_size": args.size})
     print(f"head_on_side: {len(jobs)} jobs ({len(results.finished & {j.key for j in jobs})} done) → {args.out}")
     run_pending(jobs, results, PoolSettings(workers=args.workers, log_dir=args.out / "logs"))
-    keys = {j.key for j in jobs}
-    lines = [ln for ln in read_lines(results.trials_path) if ln["key"] in keys]
+    episode_ids = {e.episode_id for e in episodes}
+    lines = [ln for ln in read_lines(results.trials_path) if ln["episode"] in episode_ids]
     rows = summarise(lines, args.motor, cells)
     write_json(args.out / "head_on_side.json",
                {"command": "python -m docs.investigation.head_on_side " + " ".join(argv), "rows": rows}, newline=True)

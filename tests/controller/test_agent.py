@@ -304,3 +304,13 @@ def test_head_on_side_leaves_every_other_collision_alone(frames):
         agent.start_trial(1)
         outs.append(run(agent, frames, 40, {10: PI - 0.01, 25: LEFT_HIT}))
     assert outs[0] == outs[1]
+
+
+def test_head_on_side_alternate_turns_the_other_way_at_the_next_head_on_hit(frames):
+    agent = Agent(AgentSettings(profile="paper", head_on_side="alternate", escape_shape="tangent"), motor="discrete")
+    agent.start_episode((100.0, 0.0), 0.2, "discrete")
+    for trial in (1, 2):  # each trial starts with the tie's own side again
+        agent.start_trial(trial)
+        out = run(agent, frames, 40, {5: PI, 30: PI})
+        assert (out[5].learned, out[6].action) == ((0, 1), "left")  # as "push" books it
+        assert (out[30].learned, out[31].action) == ((1, 0), "right")  # the other side
