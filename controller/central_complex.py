@@ -96,7 +96,7 @@ def is_head_on(gamma_c: float, sigma: float) -> bool:
 
 
 def head_on_escape_side(theta_goal: float, sigma: float) -> int | None:
-    """``head_on_side="goal_side"`` (the mbcx profile, docs/model-choices.md): the side a head-on
+    """``head_on_side="goal_side"`` (rule M1, docs/model-choices.md): the side a head-on
     tie books the obstacle on, opposite the goal's bearing, so that the escape turns towards the
     goal; None when the goal is exactly ahead or behind (the tie's own side stands)."""
     side = goal_side(theta_goal, sigma)

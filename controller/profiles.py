@@ -6,10 +6,10 @@
                iGibson code on the velocity robot, each rule as that code has it. The default
                (docs/model.md §10 says why these rules, not the text, make the model work).
 ``mbcx``       this project's own profile: ``published`` plus the choices of ours that measured
-               better, each on the robot it was measured on and only there: the discrete robot's
-               PN mapping is ``"squared"`` (the velocity robot keeps the authors' ``"signed"``),
-               and M1, a rule of ours for bumper zones (the measurements behind both:
-               docs/model-choices.md "The project's profile").
+               better, each on the robot it was measured on and only there. One rule differs:
+               the discrete robot's PN mapping is ``"squared"``; the velocity robot keeps the
+               authors' ``"signed"`` (the measurements behind both: docs/model-choices.md
+               "The project's profile").
 
 Each rule is one setting of ``AgentSettings`` (``None`` there means "as the profile says"), so an
 ablation can switch one rule at a time. A profile gives every rule a value per command mode
@@ -40,13 +40,15 @@ tangent_formula          V5 (bug)   "perpendicular"     "perpendicular"     "per
 phi_during_escape        V5         True                True                False
 phi_goal_behind_flip     V6         False               False               True
 n_kc, k                  V7         32000, 320          32000, 320          10000, 100
-head_on_side             M1         "push"              "push"              "push"              (measured)
+head_on_side             M1         "push"              "push"              "push"
 =======================  =========  ==================  ==================  ==================  ============
 
 ``tangent_formula`` "authors" reproduces a mistake in their iGibson code (V5): a switch, off in
-every profile. ``head_on_side`` (M1) is ours, not the authors': a bumper zone reports its centre, so
-every contact on a centre zone is the exact head-on tie, which "push" books on the right (an escape
-to the left, central_complex.py); "goal_side" escapes towards the goal instead. How a trial is scored (e.g. the velocity robot's end of a trial, V11) is not a rule
+every profile. ``head_on_side`` (M1) is a switch of ours, not the authors': a bumper zone reports its
+centre, so every contact on a centre zone is the exact head-on tie, which "push" books on the right
+(an escape to the left, central_complex.py); "goal_side" escapes towards the goal, "alternate" turns
+the other way at each head-on hit. Neither measured better (docs/model-choices.md "M1"), so every
+profile keeps "push". How a trial is scored (e.g. the velocity robot's end of a trial, V11) is not a rule
 of the model but of the task the run names (`simhost/task/tasks.py`).
 """
 
