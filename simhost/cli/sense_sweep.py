@@ -4,9 +4,10 @@ On a subset of each robot's validation set, or of `--episodes` (`--per-scene`, d
 episode of every scene),
 the full model for `--trials` trials (default 3) with each sense's error from none to beyond the
 robot's `typical` value, the other senses ideal (`simhost.experiments.sense_sweep.axis_cells`), and
-the one-in / one-out cells at the typical values (`table_cells`). Resumable like `bench` (results
-appended per finished job to `<out>/trials.jsonl`). Writes `<out>/sense_sweep.json`, `sense_sweep.csv`,
-`one_in_out.md` and `figures/sense_sweep_<motor>.png`.
+the one-in / one-out cells at the typical values (`table_cells`); `--cells table`: ideal and the
+one-in / one-out cells only. Resumable like `bench` (results appended per finished job to
+`<out>/trials.jsonl`). Writes `<out>/sense_sweep.json`, `sense_sweep.csv`, `one_in_out.md` and (with
+the axes) `figures/sense_sweep_<motor>.png`.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from simhost.experiments.figures import plot_sense_sweep
 from simhost.experiments.jobs import RUN_OWNED_SETTINGS, RunSpec, job_from_episode
 from simhost.experiments.results_log import ResultsLog, read_lines
 from simhost.experiments.runner import run_pending
-from simhost.experiments.sense_sweep import distinct_senses, senses_key, summarise, sweep_cells
+from simhost.experiments.sense_sweep import CELL_SETS, distinct_senses, senses_key, summarise, sweep_cells
 
 TRIALS = 3
 
@@ -43,6 +44,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="the first N episodes of every scene (default 1)")
     p.add_argument("--limit", type=positive_int, default=None, metavar="N",
                    help="of those, the first N per robot (a quick look)")
+    p.add_argument("--cells", choices=CELL_SETS, default="all",
+                   help="all: each sense's axis and the one-in / one-out table (default); table: ideal and the"
+                        " table only")
     add_frames_option(p)
     add_trials_option(p, TRIALS, help=f"trials of the full model per episode (default {TRIALS})")
     add_agent_option(p, owned=RUN_OWNED_SETTINGS)
@@ -58,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     if not episodes:
         raise UsageError("sense-sweep: no episodes selected")
     motors = sorted({e.motor for e in episodes})
-    cells = {m: sweep_cells(m) for m in motors}
+    cells = {m: sweep_cells(m, args.cells) for m in motors}
     run_spec = RunSpec("full", {**args.agent, "variant": "full"}, max_trials=args.trials, stop_when_learnt=False)
     jobs = []
     for motor in motors:
@@ -70,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     source = str(args.episodes.resolve()) if args.episodes else "standard validation sets (simhost/data/val_*.json)"
     results = ResultsLog(args.out, {"kind": "sense_sweep", "episodes": source, "per_scene": args.per_scene,
                                     **({"limit": args.limit} if args.limit else {}),
+                                    **({"cells": args.cells} if args.cells != "all" else {}),
                                     "trials": args.trials, "renderer": renderer_from(args), "image_size": args.size,
                                     **({"task": args.task} if args.task else {}),
                                     **({"frames": args.frames} if args.frames else {}),
@@ -81,16 +86,16 @@ def run(args: argparse.Namespace) -> int:
     keys = {j.key for j in jobs}
     lines = [line for line in read_lines(results.trials_path) if line["key"] in keys]
     rows = [row for m in motors for row in summarise(lines, cells[m], m)]
-    write_outputs(args.out, rows, motors)
+    write_outputs(args.out, rows, motors, figures=args.cells == "all")
     failed = unfinished(args.out, keys, results.finished)
     for key, reason in failed.items():
         print(f"FAILED {key}: {reason}")
     print(session_line(stats, args.out))
-    print(f"wrote {args.out}/sense_sweep.json, sense_sweep.csv, one_in_out.md, figures/")
+    print(f"wrote {args.out}/sense_sweep.json, sense_sweep.csv, one_in_out.md{', figures/' if args.cells == 'all' else ''}")
     return 1 if failed else 0
 
 
-def write_outputs(out: Path, rows: list[dict], motors: list[str]) -> None:
+def write_outputs(out: Path, rows: list[dict], motors: list[str], figures: bool = True) -> None:
     write_json(out / "sense_sweep.json", rows, newline=True)
     columns = ["motor", "axis", "value", "episodes", "trials", "sr_first", "spl_first", "sr_last", "spl_last", "sr",
                "spl", "collisions"]
@@ -100,7 +105,7 @@ def write_outputs(out: Path, rows: list[dict], motors: list[str]) -> None:
     writer.writerows(rows)
     write_text(out / "sense_sweep.csv", table.getvalue())
     write_text(out / "one_in_out.md", one_in_out_table(rows))
-    for motor in motors:
+    for motor in motors if figures else ():
         plot_sense_sweep([r for r in rows if r["motor"] == motor], out / "figures" / f"sense_sweep_{motor}.png",
                          title=f"{motor} robot: the full model against each sense's error (the others ideal)")
 

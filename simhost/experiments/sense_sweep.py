@@ -73,7 +73,15 @@ def table_cells(motor: str) -> list[SenseCell]:
     return cells
 
 
-def sweep_cells(motor: str) -> list[SenseCell]:
+CELL_SETS = ("all", "table")  # every cell | ideal and the one-in / one-out table only (more episodes for the same time)
+
+
+def sweep_cells(motor: str, which: str = "all") -> list[SenseCell]:
+    """The cells `which` names (CELL_SETS)."""
+    if which not in CELL_SETS:
+        raise ValueError(f"cells: expected one of {', '.join(CELL_SETS)}, got {which!r}")
+    if which == "table":
+        return [SenseCell("ideal", "ideal", SenseSettings())] + table_cells(motor)
     return axis_cells(motor) + table_cells(motor)
 
 

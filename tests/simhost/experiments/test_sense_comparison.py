@@ -92,3 +92,14 @@ def test_senses_compare_refuses_what_is_not_a_bench(tmp_path) -> None:
     sweep = ROOT / "docs" / "results-data" / "sweep_house"
     with pytest.raises(UsageError, match="expected a bench directory"):
         main(["senses-compare", "--ideal", str(sweep), "--typical", str(BENCH), "--out", str(tmp_path / "o")])
+
+
+def test_the_table_cells_are_ideal_and_the_one_in_one_out_table() -> None:
+    for motor in ("discrete", "velocity"):
+        cells = sweep_cells(motor, "table")
+        assert [c.axis for c in cells[:2]] == ["ideal", "typical"] and cells[0].senses.changes() == {}
+        assert cells[1:] == table_cells(motor)
+        every = {senses_key(s.changes()) for s in distinct_senses(sweep_cells(motor))}
+        assert {senses_key(s.changes()) for s in distinct_senses(cells)} <= every  # the same jobs, fewer of them
+    with pytest.raises(ValueError, match="cells: expected one of all, table"):
+        sweep_cells("discrete", "axes")
