@@ -104,13 +104,15 @@ class Agent:
     def __init__(self, settings: AgentSettings | None = None, motor: str = "discrete") -> None:
         """``motor``: the motor kind the arena is first built for (``start_episode`` may rebuild
         it once if an episode's motor needs another size, e.g. rule V7)."""
-        self.settings = settings if settings is not None else AgentSettings()
-        s = self.settings
+        self._settings = settings if settings is not None else AgentSettings()
+        s = self._settings
         self._uses_mb = s.uses_mb
         self._uses_escape = s.uses_escape
         self._turn = math.radians(s.discrete_turn_deg)
         self._rules = s.for_motor(motor)
-        self._filled: dict[str, AgentSettings] = {motor: self._rules}  # for_motor, once per motor kind
+        # for_motor once per motor kind, not per episode: each call leaves a tuple of len(RULES) in
+        # CPython's free lists, which only a full collection empties (docs/long-runs.md "The heap")
+        self._filled: dict[str, AgentSettings] = {motor: self._rules}
         self._mb = MushroomBody(self._rules, motor)
         self._other_arenas: dict[tuple, MushroomBody] = {}  # built for another motor's rules (start_episode)
         self._vision = Vision(self._rules, motor)
@@ -128,7 +130,12 @@ class Agent:
         self._t = -1
         self._phi = 0.0
         self._escape: cx.EscapePlan | None = None
-        self._next_head_on_side = RIGHT  # rule M1 "alternate" (start_trial)
+        self._last_head_on_side: int | None = None  # rule M1 "alternate": the side of the trial's last head-on hit
+
+    @property
+    def settings(self) -> AgentSettings:
+        """The settings the agent was built with (read-only: its arenas and filled-in rules are theirs)."""
+        return self._settings
 
     def _configure(self, motor: str) -> None:
         """Read the filled-in rules for ``motor`` into plain attributes (the per-frame path)."""
@@ -174,7 +181,7 @@ class Agent:
             raise ValueError(f"success_radius: expected finite > 0 m, got {success_radius!r}")
         rules = self._filled.get(motor)
         if rules is None:
-            rules = self._filled[motor] = self.settings.for_motor(motor)
+            rules = self._filled[motor] = self._settings.for_motor(motor)
         if rules != self._rules:
             arena, current = _arena_key(rules), _arena_key(self._rules)
             if arena != current:
@@ -207,7 +214,7 @@ class Agent:
         self._t = -1
         self._phi = 0.0
         self._escape = None
-        self._next_head_on_side = cx.collision_side(math.pi, 0.0)  # rule M1 "alternate": the tie's side first
+        self._last_head_on_side = None
         self._last_action, self._action_run = None, 0
         self._mb.reset_history()
 
@@ -320,6 +327,7 @@ class Agent:
         only mode edges learn — a collision that starts an escape (side by the sign of the
         push, none when exactly ahead/behind), and the escape's end (side by V3's steering
         error or contralateral); a collision during an escape restarts it and learns nothing.
+        Rule M1 (``_head_on_side``) may book a head-on push on another side than its own.
         """
         dan = [0, 0]
         esc = self._escape
@@ -348,14 +356,20 @@ class Agent:
 
     def _head_on_side(self, obs: Observation, theta_goal: float) -> int | None:
         """Rule M1: the side a head-on push (a bumper's centre zone) books the obstacle on, None for
-        the push's own side: "goal_side" escapes towards the goal; "alternate" takes the tie's
-        side first, then the other side at each head-on hit of the trial."""
+        the push's own side. "goal_side": the escape turns to the goal's side. "alternate": a trial's
+        first head-on hit takes the push's side, a head-on hit during an escape keeps that escape's
+        side, and one after an escape has ended takes the other side of the last head-on hit."""
         if self._head_on_rule == "push" or not cx.is_head_on(obs.collision_direction, obs.heading):
             return None
         if self._head_on_rule == "goal_side":
             return cx.head_on_escape_side(theta_goal, obs.heading)
-        side = self._next_head_on_side
-        self._next_head_on_side = 1 - side
+        if self._escape is not None:
+            side = self._escape.side
+        elif self._last_head_on_side is None:
+            side = cx.collision_side(obs.collision_direction, obs.heading)
+        else:
+            side = 1 - self._last_head_on_side
+        self._last_head_on_side = side
         return side
 
     def _fire_end_side(self, dan: list[int], esc: cx.EscapePlan, theta_goal: float, sigma: float,

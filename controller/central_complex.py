@@ -41,7 +41,7 @@ from protocol.motors import VELOCITY_MODE
 HALF_PI = 0.5 * math.pi
 _DEG_EPS = 1e-9  # [deg] guards floor() against radian→degree rounding (e.g. 109.999…)
 # [rad] |ρ| this close to π is the head-on tie: a bumper zone's centre turned into the world frame
-# and back lands within float64 rounding of it; a measured contact direction never does.
+# and back lands within float64 rounding of it; a measured contact direction only rarely does.
 HEAD_ON_TOLERANCE = 1e-9
 
 

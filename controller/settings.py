@@ -126,7 +126,7 @@ class AgentSettings:
     tangent_formula: str | None = None  # V5 (a bug of theirs): "perpendicular" | "authors"
     phi_during_escape: bool | None = None  # V5: φ added to the escape target
     phi_goal_behind_flip: bool | None = None  # V6: φ changes sign when the goal is behind
-    head_on_side: str | None = None  # M1: a head-on push's side: "push" (the tie's) | "goal_side" | "alternate" (central_complex.py)
+    head_on_side: str | None = None  # M1: a head-on push's side: "push" (the tie's) | "goal_side" (escape to the goal's side) | "alternate" (agent.py)
 
     def __post_init__(self) -> None:
         _check_choice("variant", self.variant, VARIANTS)
@@ -179,6 +179,9 @@ class AgentSettings:
                 _check_bool(name, getattr(self, name))
         if self.phi_lowpass is not None:
             _check_float("phi_lowpass", self.phi_lowpass, lo=0.0, hi=1.0, hi_open=True)
+        if self.tangent_formula == "authors" and self.head_on_side not in (None, "push"):
+            raise ValueError(f"head_on_side: {self.head_on_side!r} takes the perpendicular tangent of the side it"
+                             " chooses; with tangent_formula 'authors' only 'push' applies")
 
     # -- profiles ----------------------------------------------------------------------------
     def for_motor(self, motor: str) -> AgentSettings:

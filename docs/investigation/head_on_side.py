@@ -1,31 +1,39 @@
-"""The head-on tie under bumper zones (docs/model-choices.md "M1", docs/senses.md): the full model in
-the ``mbcx`` profile with ``head_on_side`` "push" (the tie's own side: every centre-zone contact books
-the obstacle on the right and escapes left) against "goal_side" (the tie escapes towards the goal),
-on each robot, with the continuous bumper (ideal: no contact is an exact tie, so both rules must give
-the same lines), each bumper layout alone, and the robot's ``typical`` senses. The first
-``--per-scene`` episodes of every scene, ``--trials`` trials each; resumable (``<out>/trials.jsonl``).
+"""Rule M1, the escape's head-on tie under bumper zones (docs/model-choices.md "M1", docs/senses.md).
 
-    .venv/bin/python -m docs.investigation.head_on_side --motor discrete --per-scene 2 \\
+A bumper zone reports its centre, so every contact on a centre zone reaches the model as the exact
+head-on tie, which ``head_on_side="push"`` books on the right (an escape to the left). This runs
+the full model in the ``mbcx`` profile with "push" and with each other rule given (``--rules``:
+"goal_side", the escape turns to the goal's side; "alternate", the other side at each later head-on
+hit of a trial) on one robot: each bumper layout alone, the robot's ``typical`` senses, and ideal
+senses (where a tie is rare, so the rules should seldom differ). The first ``--per-scene`` episodes
+of every scene, ``--trials`` trials each; resumable (``<out>/trials.jsonl``).
+
+    .venv/bin/python -m docs.investigation.head_on_side --motor discrete --per-scene 2 --rules push alternate \\
         --out docs/results-data/senses/head_on_side_discrete
-    .venv/bin/python -m docs.investigation.head_on_side --motor velocity --episodes simhost/data/val_velocity_house.json \\
-        --per-scene 2 --out docs/results-data/senses/head_on_side_velocity_house
+    .venv/bin/python -m docs.investigation.head_on_side --motor velocity --per-scene 2 --rules push alternate \\
+        --episodes simhost/data/val_velocity_house.json --out docs/results-data/senses/head_on_side_velocity_house
 
-Writes ``<out>/head_on_side.json`` (a row per rule and senses: SR, SPL and collisions of the first,
-the last and every trial, and paired per-episode differences of the first trial's SPL) and prints it.
+Writes ``<out>/head_on_side.json`` and prints it: a row per rule and senses with SR and SPL of the
+first and the last trial, SR over every trial and collisions a trial; for a rule other than "push",
+the per-episode difference from "push" of the first trial's SPL and of the mean SPL over the
+trials (the mean and its 95 % bootstrap interval, `simhost.experiments.paired_tests`), and how many
+trials came out exactly as under "push".
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import os
-import random
 import statistics
 import sys
 from pathlib import Path
 
 from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import OneLineParser, run_main
+from simhost.cli.options import positive_int
 from simhost.experiments.bench import select_episodes
+from simhost.experiments.paired_tests import bootstrap_mean_interval
 from simhost.experiments.jobs import RunSpec, job_from_episode
 from simhost.experiments.results_log import ResultsLog, read_lines
 from simhost.experiments.runner import run_pending
@@ -40,24 +48,20 @@ from simhost.world.motors import sim_motor, sim_motor_names
 from simhost.world.sim_body import SimBodySettings
 
 RULES = ("push", "goal_side", "alternate")
-BOOTSTRAP_DRAWS = 2000
+BOOTSTRAP_SEED = 0  # as docs/results.md's paired intervals
 
 
 def senses_cells(motor: str) -> dict[str, SenseSettings]:
+    """The senses each rule runs under: each bumper layout alone, the robot's typical set, ideal."""
     return {"kobuki": SenseSettings(bumpers=BumperSettings(layout="kobuki")),
             "create3": SenseSettings(bumpers=BumperSettings(layout="create3")),
             "typical": named_senses("typical", motor),
             "ideal": SenseSettings()}
 
 
-def paired_interval(differences: list[float], seed: int = 0) -> tuple[float, float]:
-    """95 % bootstrap interval of the mean of paired differences (percentile, seeded)."""
-    rng = random.Random(seed)
-    means = sorted(statistics.fmean(rng.choices(differences, k=len(differences))) for _ in range(BOOTSTRAP_DRAWS))
-    return means[int(0.025 * BOOTSTRAP_DRAWS)], means[int(0.975 * BOOTSTRAP_DRAWS) - 1]
-
-
 def summarise(lines: list[dict], motor: str, cells: dict[str, SenseSettings]) -> list[dict]:
+    """A row per senses and rule found in `lines` (module doc), the other rules paired with "push"
+    over the episodes both ran."""
     rows = []
     for name, senses in cells.items():
         by_rule = {rule: [ln for ln in lines if ln["key"].startswith(f"{motor}/{rule}/{senses_key(senses.changes())}/")]
@@ -81,17 +85,18 @@ def summarise(lines: list[dict], motor: str, cells: dict[str, SenseSettings]) ->
                          - statistics.fmean(ln["spl"] for ln in by_rule["push"] if ln["episode"] == e) for e in paired]
                 row["paired_episodes"] = len(paired)
                 row["spl_first_minus_push"] = statistics.fmean(spl)
-                row["spl_first_minus_push_95"] = paired_interval(spl)
+                row["spl_first_minus_push_95"] = bootstrap_mean_interval(spl, BOOTSTRAP_SEED)
                 row["spl_all_trials_minus_push"] = statistics.fmean(every)
-                row["spl_all_trials_minus_push_95"] = paired_interval(every)
+                row["spl_all_trials_minus_push_95"] = bootstrap_mean_interval(every, BOOTSTRAP_SEED)
                 row["identical_lines"] = sum(
                     1 for e in paired for t in range(1, last + 1)
-                    if _outcome(by_rule[rule], e, t) == _outcome(by_rule["push"], e, t) is not None)
+                    if (mine_t := _outcome(by_rule[rule], e, t)) is not None and mine_t == _outcome(by_rule["push"], e, t))
             rows.append(row)
     return rows
 
 
 def _outcome(lines: list[dict], episode: str, trial: int) -> tuple | None:
+    """What a trial came to (outcome, frames, collisions, SPL, path length); None if it did not run."""
     for ln in lines:
         if ln["episode"] == episode and ln["trial"] == trial:
             return ln["outcome"], ln["frames"], ln["collisions"], ln["spl"], ln.get("path_length")
@@ -99,20 +104,24 @@ def _outcome(lines: list[dict], episode: str, trial: int) -> tuple | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = OneLineParser(prog="python -m docs.investigation.head_on_side", description=__doc__)
-    p.add_argument("--motor", required=True, choices=sim_motor_names())
-    p.add_argument("--episodes", type=Path, default=None, help="an episode file; default the standard set")
-    p.add_argument("--per-scene", type=int, default=2)
-    p.add_argument("--trials", type=int, default=3)
+    p = OneLineParser(prog="python -m docs.investigation.head_on_side", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--motor", required=True, choices=sim_motor_names(), help="the robot")
+    p.add_argument("--episodes", type=Path, default=None, help="an episode file (default: the robot's standard set)")
+    p.add_argument("--per-scene", type=positive_int, default=2, metavar="N",
+                   help="the first N episodes of every scene (default 2)")
+    p.add_argument("--trials", type=positive_int, default=3, metavar="N", help="trials per episode (default 3)")
+    p.add_argument("--size", type=positive_int, default=64, metavar="PX", help="[px] the camera's side (default 64)")
+    p.add_argument("--renderer", choices=("gl", "tiny"), default="gl", help="the camera (default gl)")
+    p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, help="jobs at once (default: cores)")
     p.add_argument("--rules", nargs="+", choices=RULES, default=list(RULES),
-                   help="the rules to run (push first: the others are paired with it); the summary reads every"
-                        " rule the directory holds")
-    p.add_argument("--size", type=int, default=64)
-    p.add_argument("--renderer", choices=("gl", "tiny"), default="gl")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    p.add_argument("--out", type=Path, required=True)
+                   help="the rules to run, push among them (the others are paired with it); the summary reads"
+                        " every rule the directory holds")
+    p.add_argument("--out", type=Path, required=True, help="the results directory (resumable)")
     argv = sys.argv[1:] if argv is None else argv
     args = p.parse_args(argv)
+    if "push" not in args.rules:
+        p.error("--rules: push must be among them (the others are measured against it)")
     episodes = select_episodes((args.motor,), args.episodes, None, per_scene=args.per_scene)
     task = task_named(sim_motor(args.motor).task)
     cells = senses_cells(args.motor)

@@ -17,8 +17,8 @@ from protocol.capture import Capture
 from protocol.declared_senses import DeclaredSenses
 from protocol.messages import Collision
 from simhost.senses.bumpers import sensed_collision
-from simhost.senses.declared import declared_senses
 from simhost.senses.camera import CameraSense
+from simhost.senses.declared import declared_senses
 from simhost.senses.odometry import Odometry, PlanarPose
 from simhost.senses.settings import SenseSettings
 

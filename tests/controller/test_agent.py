@@ -309,8 +309,33 @@ def test_head_on_side_leaves_every_other_collision_alone(frames):
 def test_head_on_side_alternate_turns_the_other_way_at_the_next_head_on_hit(frames):
     agent = Agent(AgentSettings(profile="paper", head_on_side="alternate", escape_shape="tangent"), motor="discrete")
     agent.start_episode((100.0, 0.0), 0.2, "discrete")
-    for trial in (1, 2):  # each trial starts with the tie's own side again
+    for trial in (1, 2):  # each trial starts with the push's own side again
         agent.start_trial(trial)
-        out = run(agent, frames, 40, {5: PI, 30: PI})
+        out = run(agent, frames, 60, {5: PI, 10: PI, 40: PI})
         assert (out[5].learned, out[6].action) == ((0, 1), "left")  # as "push" books it
-        assert (out[30].learned, out[31].action) == ((1, 0), "right")  # the other side
+        assert (out[10].learned, out[11].action) == ((0, 1), "left")  # during that escape: its side
+        assert out[39].mode == "goal"  # the escape from frame 10 (18 frames) has ended
+        assert (out[40].learned, out[41].action) == ((1, 0), "right")  # the next one: the other side
+
+
+def test_head_on_side_under_mode_edges_books_the_side_it_chooses(frames):
+    # the velocity robot learns at mode edges (V2): the collision that starts an escape fires the
+    # MBON of the side M1 books it on
+    for rule, goal_y, dan in (("push", -30.0, (0, 1)), ("goal_side", -30.0, (1, 0)), ("goal_side", 30.0, (0, 1))):
+        agent = Agent(AgentSettings(profile="published", head_on_side=rule), motor="velocity")
+        agent.start_episode((100.0, goal_y), 0.2, "velocity")
+        agent.start_trial(1)
+        out = run(agent, frames, 12, {10: PI})
+        assert out[10].learned == dan and out[10].mode == "escape", rule
+
+
+def test_the_agents_settings_are_read_only(frames):
+    agent = make("discrete")
+    with pytest.raises(AttributeError):
+        agent.settings = AgentSettings(profile="published")  # type: ignore[misc]
+
+
+def test_head_on_side_other_than_push_refuses_the_authors_tangent():
+    with pytest.raises(ValueError, match="head_on_side: 'alternate'.*tangent_formula 'authors'"):
+        AgentSettings(head_on_side="alternate", tangent_formula="authors")
+    AgentSettings(head_on_side="push", tangent_formula="authors")  # the push's own tangent: fine
