@@ -33,7 +33,7 @@ from protocol.helpers.atomic_files import write_json
 from protocol.helpers.cli_errors import OneLineParser, run_main
 from simhost.cli.options import positive_int
 from simhost.experiments.bench import select_episodes
-from simhost.experiments.paired_tests import bootstrap_mean_interval
+from simhost.experiments.paired_tests import paired_comparison
 from simhost.experiments.jobs import RunSpec, job_from_episode
 from simhost.experiments.results_log import ResultsLog, read_lines
 from simhost.experiments.runner import run_pending
@@ -67,8 +67,8 @@ def summarise(lines: list[dict], motor: str, cells: dict[str, SenseSettings]) ->
         by_rule = {rule: [ln for ln in lines if ln["key"].startswith(f"{motor}/{rule}/{senses_key(senses.changes())}/")]
                    for rule in RULES}
         first = {rule: {ln["episode"]: ln for ln in mine if ln["trial"] == 1} for rule, mine in by_rule.items()}
+        outcomes = {rule: {(ln["episode"], ln["trial"]): _outcome(ln) for ln in mine} for rule, mine in by_rule.items()}
         for rule, mine in by_rule.items():
-            paired = sorted(set(first["push"]) & set(first[rule]))
             if not mine:
                 continue
             last = max(ln["trial"] for ln in mine)
@@ -79,28 +79,31 @@ def summarise(lines: list[dict], motor: str, cells: dict[str, SenseSettings]) ->
                    "spl_last": statistics.fmean(ln["spl"] for ln in mine if ln["trial"] == last),
                    "sr": statistics.fmean(ln["success"] for ln in mine),
                    "collisions": statistics.fmean(ln["collisions"] for ln in mine)}
+            paired = sorted(set(first["push"]) & set(first[rule]))
             if rule != "push" and paired:
-                spl = [first[rule][e]["spl"] - first["push"][e]["spl"] for e in paired]
-                every = [statistics.fmean(ln["spl"] for ln in by_rule[rule] if ln["episode"] == e)
-                         - statistics.fmean(ln["spl"] for ln in by_rule["push"] if ln["episode"] == e) for e in paired]
+                on_first = paired_comparison([first["push"][e]["spl"] for e in paired],
+                                             [first[rule][e]["spl"] for e in paired], BOOTSTRAP_SEED)
+                on_every = paired_comparison([_mean_spl(by_rule["push"], e) for e in paired],
+                                             [_mean_spl(mine, e) for e in paired], BOOTSTRAP_SEED)
                 row["paired_episodes"] = len(paired)
-                row["spl_first_minus_push"] = statistics.fmean(spl)
-                row["spl_first_minus_push_95"] = bootstrap_mean_interval(spl, BOOTSTRAP_SEED)
-                row["spl_all_trials_minus_push"] = statistics.fmean(every)
-                row["spl_all_trials_minus_push_95"] = bootstrap_mean_interval(every, BOOTSTRAP_SEED)
-                row["identical_lines"] = sum(
-                    1 for e in paired for t in range(1, last + 1)
-                    if (mine_t := _outcome(by_rule[rule], e, t)) is not None and mine_t == _outcome(by_rule["push"], e, t))
+                row["spl_first_minus_push"] = on_first.mean_difference
+                row["spl_first_minus_push_95"] = on_first.interval
+                row["spl_all_trials_minus_push"] = on_every.mean_difference
+                row["spl_all_trials_minus_push_95"] = on_every.interval
+                row["identical_lines"] = sum(1 for key, outcome in outcomes[rule].items()
+                                             if key[0] in paired and outcome == outcomes["push"].get(key))
             rows.append(row)
     return rows
 
 
-def _outcome(lines: list[dict], episode: str, trial: int) -> tuple | None:
-    """What a trial came to (outcome, frames, collisions, SPL, path length); None if it did not run."""
-    for ln in lines:
-        if ln["episode"] == episode and ln["trial"] == trial:
-            return ln["outcome"], ln["frames"], ln["collisions"], ln["spl"], ln.get("path_length")
-    return None
+def _outcome(line: dict) -> tuple:
+    """What a trial came to: outcome, frames, collisions, SPL, path length."""
+    return line["outcome"], line["frames"], line["collisions"], line["spl"], line.get("path_length")
+
+
+def _mean_spl(lines: list[dict], episode: str) -> float:
+    """An episode's SPL over its trials."""
+    return statistics.fmean(ln["spl"] for ln in lines if ln["episode"] == episode)
 
 
 def main(argv: list[str] | None = None) -> int:
