@@ -23,6 +23,7 @@ from simhost.perf.soak import SoakSettings, format_summary, run_soak
 
 SOAK_MOTOR = "velocity"  # the robot a soak (and each fleet pair) runs unless told
 
+
 def add_parser(commands: argparse._SubParsersAction) -> None:
     p = commands.add_parser("soak", help="real time for N minutes: memory, latency and misses per minute",
                             description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
